@@ -11,6 +11,8 @@ from prpd_core.errors import PrpdError
 
 COMMAND_MODULES: tuple[str, ...] = (
     "prpd_core.sim.cli",
+    "prpd_core.rl.cli",
+    "prpd_core.ros.cli",
 )
 """Each module defines ``register(subparsers)`` adding its sub-command with ``func`` set as default."""
 

@@ -1,0 +1,110 @@
+"""Benchmark (not a test): wall time and samples for PRPD vs fixed-resolution PPO to reach the final target.
+
+Both runs use the same machine, seed, networks and PPO settings; PRPD walks the config's ladder, the
+fixed run trains at the ladder's finest resolution only. "Reached" means the success rate over one
+iteration's training episodes at the finest resolution met ``schedule.final_target`` (the scheduler's
+own criterion). A fixed run that exhausts its budget is reported as not reaching the target, with the
+ratio as a lower bound. The paper reports 600 / 90 min = 6.7x on its GPU excavation setup.
+
+    .venv/bin/python bench/prpd_vs_fixed.py --task toy
+    .venv/bin/python bench/prpd_vs_fixed.py --task excavation --fixed-budget-s 14400
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from prpd_core.rl.config import RunConfig, load_config  # noqa: E402
+from prpd_core.rl.provenance import versions  # noqa: E402
+from prpd_core.rl.runner import Runner  # noqa: E402
+
+DEFAULT_CONFIGS = {"toy": REPO / "configs" / "toy_smoke.yaml",
+                   "excavation": REPO / "configs" / "prpd_cpu.yaml"}
+TOY_LADDER = [40.0, 20.0, 10.0]
+
+
+def _variant(cfg: RunConfig, mode: str, max_wall_s: float) -> RunConfig:
+    schedule = dataclasses.replace(cfg.schedule, mode=mode, fixed_resolution=None, max_wall_s=max_wall_s,
+                                   max_iterations=max(cfg.schedule.max_iterations, 100_000) if max_wall_s else
+                                   cfg.schedule.max_iterations)
+    log = dataclasses.replace(cfg.log, eval_interval=0, tensorboard=False, progress=False)
+    out = dataclasses.replace(cfg, schedule=schedule, log=log)
+    out.validate()
+    return out
+
+
+def _run(cfg: RunConfig, out_dir: Path) -> dict:
+    t0 = time.perf_counter()
+    result = Runner(cfg, out_dir).train()
+    wall = time.perf_counter() - t0
+    return {"mode": cfg.schedule.mode, "reached_target": result.finished, "stop_reason": result.stop_reason,
+            "wall_s": round(wall, 2), "train_wall_s": round(result.wall_s, 2), "samples": result.samples,
+            "iterations": result.iterations,
+            "stages": [{"resolution": h["resolution"], "iterations": h["iterations"], "samples": h["samples"],
+                        "last_success": h["last_success"]} for h in result.schedule["history"]]}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", choices=("toy", "excavation"), default="toy")
+    parser.add_argument("--config", default=None, help="run config (default: toy_smoke / prpd_cpu)")
+    parser.add_argument("--ladder", default=None, help="comma-separated ladder (toy default: 40,20,10)")
+    parser.add_argument("--final-target", type=float, default=None,
+                        help="default: toy 0.95, else the config's")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--prpd-budget-s", type=float, default=0.0,
+                        help="wall budget of the PRPD run (0: the config's)")
+    parser.add_argument("--fixed-budget-s", type=float, default=0.0,
+                        help="wall budget of the fixed run (default: --fixed-budget-factor x PRPD's time)")
+    parser.add_argument("--fixed-budget-factor", type=float, default=10.0)
+    parser.add_argument("--out", default=None, help="default: runs/bench_prpd_vs_fixed_<task>")
+    args = parser.parse_args(argv)
+
+    cfg = load_config(args.config or DEFAULT_CONFIGS[args.task])
+    ladder = [float(x) for x in args.ladder.split(",")] if args.ladder else (
+        TOY_LADDER if args.task == "toy" and not args.config else cfg.schedule.ladder)
+    final = args.final_target if args.final_target is not None else (0.95 if args.task == "toy" else None)
+    schedule = dataclasses.replace(cfg.schedule, ladder=ladder,
+                                   final_target=final if final is not None else cfg.schedule.final_target)
+    cfg = dataclasses.replace(cfg, seed=args.seed, schedule=schedule)
+    out = Path(args.out or REPO / "runs" / f"bench_prpd_vs_fixed_{args.task}")
+    print(f"task {args.task}, ladder {ladder}, final target {cfg.schedule.final_target}, seed {args.seed}, "
+          f"{cfg.env.num_envs} envs x {cfg.ppo.num_steps} steps per iteration")
+
+    prpd = _run(_variant(cfg, "prpd", args.prpd_budget_s or cfg.schedule.max_wall_s), out / "prpd")
+    print(f"PRPD : reached={prpd['reached_target']} {prpd['wall_s']:.1f} s, {prpd['samples']:,} samples, "
+          f"{prpd['iterations']} iterations; stages " +
+          ", ".join(f"Δ{s['resolution']:g}: {s['iterations']} it" for s in prpd["stages"]))
+    budget = args.fixed_budget_s or args.fixed_budget_factor * prpd["wall_s"]
+    fixed = _run(_variant(cfg, "fixed", budget), out / "fixed")
+    print(f"fixed: reached={fixed['reached_target']} {fixed['wall_s']:.1f} s, {fixed['samples']:,} samples, "
+          f"{fixed['iterations']} iterations at Δ{ladder[-1]:g} (budget {budget:.0f} s)")
+
+    report = {"task": args.task, "ladder": ladder, "final_target": cfg.schedule.final_target,
+              "seed": args.seed,
+              "prpd": prpd, "fixed": fixed, "fixed_budget_s": budget, "versions": versions()}
+    if prpd["reached_target"]:
+        ratio = fixed["wall_s"] / prpd["wall_s"]
+        report["time_ratio_fixed_over_prpd"] = round(ratio, 2)
+        report["sample_ratio_fixed_over_prpd"] = round(fixed["samples"] / max(prpd["samples"], 1), 2)
+        bound = "" if fixed["reached_target"] else " (lower bound: fixed missed the target in its budget)"
+        print(f"time ratio fixed / PRPD = {ratio:.2f}x{bound}; "
+              f"sample ratio = {report['sample_ratio_fixed_over_prpd']:.2f}x (paper: 600 / 90 min = 6.7x)")
+    else:
+        print("PRPD did not reach the final target within its budget: no ratio")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "report.json").write_text(json.dumps(report, indent=2))
+    print(f"report: {out / 'report.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

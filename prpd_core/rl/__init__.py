@@ -1,0 +1,1 @@
+"""PRPD trainer: PPO with conservative policy transfer across simulation resolutions (see docs/prpd.md)."""

@@ -1,0 +1,292 @@
+"""Run configuration: YAML -> nested dataclasses, with unknown keys and bad values reported clearly.
+
+One ``RunConfig`` describes a whole experiment: the task and its environments, the resolution
+schedule (PRPD, fixed-resolution PPO or "Mix"), PPO, the PRPD transfer terms, the networks and the
+logging. ``load_config(path)`` raises ``PrpdError`` naming the offending key and value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from prpd_core.errors import PrpdError
+
+TASKS = ("excavation", "toy")
+MODES = ("prpd", "fixed", "mix")
+
+
+@dataclass
+class EnvSection:
+    """Which task, how many environments, and its options (``params`` go to the task's own config)."""
+
+    task: str = "toy"
+    num_envs: int = 64
+    dr_profile: str = "paper"
+    backend: str = "newton"
+    device: str = "cpu"
+    params: dict = field(default_factory=dict)
+
+    def validate(self) -> None:
+        _choice("env.task", self.task, TASKS)
+        _positive("env.num_envs", self.num_envs)
+        _choice("env.dr_profile", self.dr_profile, ("nominal", "paper"))
+
+
+@dataclass
+class ScheduleSection:
+    """Resolution ladder (decreasing = coarse to fine) and the success targets that move along it."""
+
+    mode: str = "prpd"
+    ladder: list[float] = field(default_factory=lambda: [70.0, 60.0, 50.0, 40.0, 30.0, 20.0, 10.0])
+    middle_target: float = 0.95
+    final_target: float = 0.95
+    fixed_resolution: float | None = None
+    max_iterations: int = 1000
+    max_samples: int = 0
+    max_wall_s: float = 0.0
+
+    def validate(self) -> None:
+        _choice("schedule.mode", self.mode, MODES)
+        if not self.ladder:
+            raise PrpdError("config: schedule.ladder is empty")
+        if any(r <= 0 for r in self.ladder):
+            raise PrpdError(f"config: schedule.ladder must hold positive resolutions, got {self.ladder}")
+        if any(b >= a for a, b in zip(self.ladder, self.ladder[1:], strict=False)):
+            raise PrpdError(
+                f"config: schedule.ladder must be strictly decreasing (coarse to fine), got {self.ladder}")
+        _unit("schedule.middle_target", self.middle_target)
+        _unit("schedule.final_target", self.final_target)
+        if self.fixed_resolution is not None and self.fixed_resolution <= 0:
+            raise PrpdError(f"config: schedule.fixed_resolution must be > 0, got {self.fixed_resolution}")
+        _positive("schedule.max_iterations", self.max_iterations)
+        if self.max_samples < 0 or self.max_wall_s < 0:
+            raise PrpdError("config: schedule.max_samples and max_wall_s must be >= 0 (0 = no limit)")
+
+    def resolutions(self) -> list[float]:
+        """The ladder the scheduler walks: one rung for fixed-resolution PPO, the whole ladder otherwise."""
+        if self.mode == "fixed":
+            return [float(self.fixed_resolution if self.fixed_resolution is not None else self.ladder[-1])]
+        return [float(r) for r in self.ladder]
+
+
+@dataclass
+class PPOSection:
+    """PPO with GAE (paper eq. 3); K = num_mini_batches x num_epochs updates per iteration."""
+
+    num_steps: int = 128
+    num_epochs: int = 8
+    num_mini_batches: int = 64
+    gamma: float = 0.99
+    lam: float = 0.95
+    clip: float = 0.2
+    value_coef: float = 1.0
+    value_clip: bool = True
+    entropy_coef: float = 0.0
+    learning_rate: float = 3e-4
+    lr_schedule: str = "adaptive"
+    desired_kl: float = 0.01
+    max_grad_norm: float = 1.0
+    bootstrap_time_outs: bool = True
+    normalize_advantages: bool = True
+
+    def validate(self) -> None:
+        for name in ("num_steps", "num_epochs", "num_mini_batches"):
+            _positive(f"ppo.{name}", getattr(self, name))
+        _unit("ppo.gamma", self.gamma)
+        _unit("ppo.lam", self.lam)
+        for name in ("clip", "learning_rate", "desired_kl", "max_grad_norm"):
+            _positive(f"ppo.{name}", getattr(self, name))
+        if self.value_coef < 0 or self.entropy_coef < 0:
+            raise PrpdError("config: ppo.value_coef and ppo.entropy_coef must be >= 0")
+        _choice("ppo.lr_schedule", self.lr_schedule, ("fixed", "adaptive"))
+
+
+@dataclass
+class TransferSection:
+    """Conservative policy transfer: alpha "opt" (paper eq. 7) or a constant in [0, 1]; weights c3, c4."""
+
+    alpha: str | float = "opt"
+    alpha0: float = 2.0
+    c3: float = 0.5
+    c4: float = 1.0
+    kl_samples: int = 4
+    q_samples: int = 4
+    q_hidden: list[int] = field(default_factory=lambda: [128, 128])
+
+    def validate(self) -> None:
+        if isinstance(self.alpha, str):
+            if self.alpha != "opt":
+                raise PrpdError(f"config: transfer.alpha must be 'opt' or in [0, 1], got {self.alpha!r}")
+        else:
+            _unit("transfer.alpha", self.alpha)
+        if self.alpha0 < 0 or self.c3 < 0 or self.c4 < 0:
+            raise PrpdError("config: transfer.alpha0, c3 and c4 must be >= 0")
+        _positive("transfer.kl_samples", self.kl_samples)
+        _positive("transfer.q_samples", self.q_samples)
+
+
+@dataclass
+class PolicySection:
+    """Actor-critic architecture: ``mlp`` or ``lstm`` (the paper's network is recurrent)."""
+
+    arch: str = "mlp"
+    hidden: list[int] = field(default_factory=lambda: [128, 128])
+    lstm_size: int = 64
+    activation: str = "elu"
+    init_std: float = 1.0
+
+    def validate(self) -> None:
+        _choice("policy.arch", self.arch, ("mlp", "lstm"))
+        _choice("policy.activation", self.activation, ("elu", "tanh", "relu"))
+        _positive("policy.lstm_size", self.lstm_size)
+        _positive("policy.init_std", self.init_std)
+        if not self.hidden or any(h <= 0 for h in self.hidden):
+            raise PrpdError(f"config: policy.hidden must be positive layer sizes, got {self.hidden}")
+
+
+@dataclass
+class LogSection:
+    """Checkpoints, periodic evaluation at the finest resolution, TensorBoard and the progress bar."""
+
+    checkpoint_interval: int = 10
+    eval_interval: int = 0
+    eval_episodes: int = 100
+    eval_num_envs: int = 0
+    tensorboard: bool = True
+    progress: bool = True
+
+    def validate(self) -> None:
+        _positive("log.checkpoint_interval", self.checkpoint_interval)
+        if self.eval_interval < 0 or self.eval_num_envs < 0:
+            raise PrpdError("config: log.eval_interval and log.eval_num_envs must be >= 0 (0 = off / auto)")
+        _positive("log.eval_episodes", self.eval_episodes)
+
+
+@dataclass
+class RunConfig:
+    """A whole experiment; every section has defaults, the YAML overrides them."""
+
+    seed: int = 0
+    torch_threads: int = 1
+    env: EnvSection = field(default_factory=EnvSection)
+    schedule: ScheduleSection = field(default_factory=ScheduleSection)
+    ppo: PPOSection = field(default_factory=PPOSection)
+    transfer: TransferSection = field(default_factory=TransferSection)
+    policy: PolicySection = field(default_factory=PolicySection)
+    log: LogSection = field(default_factory=LogSection)
+
+    def validate(self) -> None:
+        if self.torch_threads < 0:
+            raise PrpdError(f"config: torch_threads must be >= 0 (0 = default), got {self.torch_threads}")
+        for f in dataclasses.fields(self):
+            section = getattr(self, f.name)
+            if hasattr(section, "validate"):
+                section.validate()
+        if self.schedule.mode == "mix" and self.env.num_envs < len(self.schedule.ladder):
+            raise PrpdError(f"config: mode 'mix' needs env.num_envs >= {len(self.schedule.ladder)}")
+        if self.policy.arch == "mlp" and self.ppo.num_mini_batches > self.ppo.num_steps * self.env.num_envs:
+            raise PrpdError("config: ppo.num_mini_batches exceeds the samples per iteration")
+        if self.policy.arch == "lstm" and self.ppo.num_mini_batches > self.env.num_envs:
+            raise PrpdError("config: with policy.arch 'lstm', ppo.num_mini_batches must be <= env.num_envs "
+                            "(minibatches are whole environment sequences)")
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise PrpdError(f"config: {name} must be one of {', '.join(choices)}; got {value!r}")
+
+
+def _positive(name: str, value: float) -> None:
+    if not value > 0:
+        raise PrpdError(f"config: {name} must be > 0, got {value!r}")
+
+
+def _unit(name: str, value: float) -> None:
+    if not 0.0 <= value <= 1.0:
+        raise PrpdError(f"config: {name} must be in [0, 1], got {value!r}")
+
+
+def _coerce(name: str, value: Any, hint: Any) -> Any:
+    """Check ``value`` against the type ``hint`` (ints are accepted as floats)."""
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        for option in typing.get_args(hint):
+            try:
+                return _coerce(name, value, option)
+            except PrpdError:
+                continue
+        raise PrpdError(f"config: {name} has a bad value {value!r} (expected {hint})")
+    if hint is type(None):
+        if value is None:
+            return None
+        raise PrpdError(f"config: {name} must be null, got {value!r}")
+    if dataclasses.is_dataclass(hint):
+        return _build(hint, value, name)
+    if origin is list:
+        if not isinstance(value, list):
+            raise PrpdError(f"config: {name} must be a list, got {value!r}")
+        (item,) = typing.get_args(hint)
+        return [_coerce(f"{name}[{i}]", v, item) for i, v in enumerate(value)]
+    if hint is dict or origin is dict:
+        if not isinstance(value, dict):
+            raise PrpdError(f"config: {name} must be a mapping, got {value!r}")
+        return dict(value)
+    if hint is bool:
+        if isinstance(value, bool):
+            return value
+    elif hint is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif hint is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+    elif hint is str and isinstance(value, str):
+        return value
+    raise PrpdError(f"config: {name} must be {getattr(hint, '__name__', hint)}, got {value!r}")
+
+
+def _build(cls: type, data: Any, prefix: str) -> Any:
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise PrpdError(f"config: {prefix or 'the file'} must be a mapping, got {data!r}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        where = f"{prefix}." if prefix else ""
+        raise PrpdError(f"config: unknown key '{where}{unknown[0]}' (known: {', '.join(names)})")
+    kwargs = {k: _coerce(f"{prefix}.{k}" if prefix else k, v, hints[k]) for k, v in data.items()}
+    return cls(**kwargs)
+
+
+def config_from_dict(data: dict) -> RunConfig:
+    """Build and validate a ``RunConfig`` from a plain mapping."""
+    cfg = _build(RunConfig, data, "")
+    cfg.validate()
+    return cfg
+
+
+def load_config(path: str | Path) -> RunConfig:
+    """Read a YAML file into a validated ``RunConfig``; any problem raises ``PrpdError``."""
+    p = Path(path)
+    try:
+        data = yaml.safe_load(p.read_text())
+    except OSError as exc:
+        raise PrpdError(f"cannot read config {p}: {exc.strerror}") from exc
+    except yaml.YAMLError as exc:
+        raise PrpdError(f"config {p} is not valid YAML: {str(exc).splitlines()[0]}") from exc
+    try:
+        return config_from_dict(data)
+    except PrpdError as exc:
+        raise PrpdError(f"{p}: {exc}") from exc

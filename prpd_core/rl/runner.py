@@ -1,0 +1,349 @@
+"""The training loop: rollouts, updates, the resolution schedule, logging, checkpoints, the policy file.
+
+``Runner(cfg, out_dir).train()`` runs PRPD, fixed-resolution PPO or "Mix" as the config says. The
+runner owns the loop and the files; the maths lives in ``learner.py`` and ``transfer.py``.
+
+Files in ``out_dir``: ``config.yaml`` (resolved), ``run_info.json`` (versions, git commit, seed),
+``metrics.jsonl`` (+ ``tb/``), ``checkpoint.pt`` (every ``log.checkpoint_interval`` iterations and at
+every shift), ``policy.npz`` (the contract's policy file) and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+import yaml
+
+from prpd_core import contract
+from prpd_core.errors import PrpdError
+from prpd_core.rl.checkpoint import load_checkpoint, save_checkpoint
+from prpd_core.rl.config import RunConfig
+from prpd_core.rl.envs import EnvFactory, VecEnv, make_env_factory, make_mix_env, task_layout
+from prpd_core.rl.evaluate import run_episodes
+from prpd_core.rl.learner import Learner
+from prpd_core.rl.metrics import MetricsLog
+from prpd_core.rl.networks import ActorCritic, Hidden, QNetwork
+from prpd_core.rl.policy_file import save_policy
+from prpd_core.rl.provenance import git_commit, versions
+from prpd_core.rl.scheduler import ResolutionScheduler
+from prpd_core.rl.storage import RolloutStorage
+
+CHECKPOINT = "checkpoint.pt"
+POLICY = "policy.npz"
+
+
+@dataclass
+class TrainResult:
+    """What a finished (or budget-stopped) run achieved."""
+
+    out_dir: Path
+    policy_path: Path
+    finished: bool
+    iterations: int
+    samples: int
+    wall_s: float
+    schedule: dict
+    stop_reason: str
+
+
+def _mask_hidden(hidden: Hidden, dones: torch.Tensor) -> Hidden:
+    if hidden is None:
+        return None
+    keep = (~dones).float().view(1, -1, 1)
+    return hidden[0] * keep, hidden[1] * keep
+
+
+def default_action_max(cfg: RunConfig) -> list[float]:
+    """Per-unit action scaling recorded in the policy file."""
+    if cfg.env.task == "excavation":
+        return [float(a) for a in contract.ACTION_MAX]
+    from prpd_core.toy import HeatRodConfig
+
+    return [float(cfg.env.params.get("max_flux", HeatRodConfig.max_flux))]
+
+
+class Runner:
+    """Trains one configured run into ``out_dir``; ``resume=True`` continues from its checkpoint."""
+
+    def __init__(self, cfg: RunConfig, out_dir: str | Path, make_env: EnvFactory | None = None,
+                 resume: bool = False, progress: bool | None = None) -> None:
+        self.cfg, self.out_dir = cfg, Path(out_dir)
+        self.make_env = make_env or make_env_factory(cfg.env)
+        self.progress = cfg.log.progress if progress is None else progress
+        self.layout = task_layout(cfg.env.task)
+        if cfg.torch_threads:
+            torch.set_num_threads(cfg.torch_threads)
+        torch.manual_seed(cfg.seed)
+        sched = cfg.schedule
+        rungs = [sched.resolutions()[-1]] if sched.mode == "mix" else sched.resolutions()
+        self.scheduler = ResolutionScheduler(rungs, sched.middle_target, sched.final_target)
+        self.finest = sched.resolutions()[-1]
+        self.iteration, self.samples, self.elapsed = 0, 0, 0.0
+        self.env: VecEnv | None = None
+        self.env_resolution: float | None = None
+        self.eval_env: VecEnv | None = None
+        self.last_eval: float | None = None
+        self.obs: torch.Tensor | None = None
+        self.hidden: Hidden = None
+        self.prev_hidden: Hidden = None
+        probe = self._build_env(self.scheduler.resolution, seed=cfg.seed)
+        self.num_obs, self.num_actions = probe.num_obs, probe.num_actions
+        pol = cfg.policy
+        self.ac = ActorCritic(self.num_obs, self.num_actions, pol.arch, tuple(pol.hidden), pol.lstm_size,
+                              pol.activation, pol.init_std)
+        self.q_net = QNetwork(self.num_obs, self.num_actions, tuple(cfg.transfer.q_hidden), pol.activation)
+        self.learner = Learner(self.ac, self.q_net, cfg.ppo, cfg.transfer, seed=cfg.seed)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        resume_iteration = self._resume() if resume else None
+        if resume_iteration is None:
+            self.env, self.env_resolution = probe, self.scheduler.resolution
+        else:
+            self._close(probe)
+        self._write_run_info(resumed=resume_iteration is not None)
+        self.metrics = MetricsLog(self.out_dir, cfg.log.tensorboard, resume_iteration)
+
+    # -- environments ---------------------------------------------------------------------------
+    def _build_env(self, resolution: float, seed: int) -> VecEnv:
+        if self.cfg.schedule.mode == "mix":
+            return make_mix_env(self.make_env, self.cfg.schedule.resolutions(), self.cfg.env.num_envs, seed)
+        return self.make_env(resolution, self.cfg.env.num_envs, seed)
+
+    def _env_seed(self) -> int:
+        """Distinct, reproducible environment seeds per rung and per (re)start point."""
+        return self.cfg.seed * 1_000_003 + 7919 * (self.scheduler.stage + 1) + self.iteration
+
+    def _ensure_env(self) -> VecEnv:
+        if self.env is None or self.env_resolution != self.scheduler.resolution:
+            self._close(self.env)
+            self.env = self._build_env(self.scheduler.resolution, self._env_seed())
+            self.env_resolution = self.scheduler.resolution
+            self.obs = None
+        return self.env
+
+    @staticmethod
+    def _close(env: Any) -> None:
+        if env is not None and hasattr(env, "close"):
+            env.close()
+
+    # -- files ----------------------------------------------------------------------------------
+    def _write_run_info(self, resumed: bool) -> None:
+        (self.out_dir / "config.yaml").write_text(yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
+        info_path = self.out_dir / "run_info.json"
+        info = json.loads(info_path.read_text()) if resumed and info_path.exists() else {"starts": []}
+        info.update({"seed": self.cfg.seed, "task": self.cfg.env.task, "mode": self.cfg.schedule.mode})
+        info["starts"].append({"time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+                               "iteration": self.iteration, "versions": versions()})
+        info_path.write_text(json.dumps(info, indent=2))
+
+    def _checkpoint_meta(self) -> dict:
+        return {
+            "iteration": self.iteration, "samples": self.samples, "elapsed_s": self.elapsed,
+            "scheduler": self.scheduler.state_dict(), "learning_rate": self.learner.learning_rate,
+            "config": self.cfg.to_dict(), "has_prev": self.learner.prev is not None,
+            "last_eval": self.last_eval,
+        }
+
+    def save_checkpoint(self) -> None:
+        tensors: dict[str, Any] = {
+            "actor_critic": self.ac.state_dict(), "q_net": self.q_net.state_dict(),
+            "optimizer": self.learner.optimizer.state_dict(), "torch_rng": torch.get_rng_state(),
+            "learner_rng": self.learner.generator.get_state(),
+        }
+        if self.learner.prev is not None:
+            tensors["prev_policy"] = self.learner.prev.state_dict()
+        save_checkpoint(self.out_dir / CHECKPOINT, tensors, self._checkpoint_meta())
+
+    def _resume(self) -> int:
+        payload, meta = load_checkpoint(self.out_dir / CHECKPOINT)
+        if meta.get("config") != self.cfg.to_dict():
+            raise PrpdError(f"--resume: the config differs from the one {self.out_dir / CHECKPOINT} used")
+        try:
+            self.ac.load_state_dict(payload["actor_critic"])
+            self.q_net.load_state_dict(payload["q_net"])
+            self.learner.optimizer.load_state_dict(payload["optimizer"])
+            if meta["has_prev"]:
+                self.learner.freeze_previous_policy()
+                self.learner.prev.load_state_dict(payload["prev_policy"])
+            torch.set_rng_state(payload["torch_rng"])
+            self.learner.generator.set_state(payload["learner_rng"])
+        except (KeyError, RuntimeError, ValueError) as exc:
+            raise PrpdError(f"checkpoint {self.out_dir / CHECKPOINT} does not match this config: "
+                            f"{str(exc).splitlines()[0]}") from exc
+        self.scheduler = ResolutionScheduler.from_state_dict(meta["scheduler"])
+        self.iteration, self.samples, self.elapsed = meta["iteration"], meta["samples"], meta["elapsed_s"]
+        self.learner.learning_rate = meta["learning_rate"]
+        self.last_eval = meta.get("last_eval")
+        return self.iteration
+
+    def write_policy(self, path: Path | None = None) -> Path:
+        path = path or self.out_dir / POLICY
+        state = {k: v for k, v in self.ac.state_dict().items() if not k.startswith("critic.")}
+        per_res = {str(h.resolution): h.last_success for h in self.scheduler.history}
+        provenance = {
+            "task": self.cfg.env.task, "mode": self.cfg.schedule.mode, "seed": self.cfg.seed,
+            "schedule": self.scheduler.state_dict(), "final_success_per_resolution": per_res,
+            "eval_success_finest": self.last_eval, "finest_resolution": self.finest,
+            "iterations": self.iteration, "samples": self.samples, "wall_s": round(self.elapsed, 3),
+            "config": self.cfg.to_dict(), "code_version": git_commit(), "versions": versions(),
+        }
+        save_policy(path, state, self.ac.architecture(), self.layout, default_action_max(self.cfg),
+                    provenance)
+        return path
+
+    # -- one iteration --------------------------------------------------------------------------
+    def _rollout(self, storage: RolloutStorage) -> dict[str, Any]:
+        env = self._ensure_env()
+        if self.obs is None:
+            self.obs = env.reset()
+            self.hidden = self.ac.initial_hidden(env.num_envs)
+            self.prev_hidden = self.ac.initial_hidden(env.num_envs)
+        storage.clear()
+        storage.hidden0 = None if self.hidden is None else (self.hidden[0].clone(), self.hidden[1].clone())
+        t_sim = t_act = 0.0
+        succ_count, ep_count, reward_sum = 0, 0, 0.0
+        res_of_env = getattr(env, "resolution_of_env", None)
+        by_res: dict[float, list[int]] = {}
+        for _ in range(self.cfg.ppo.num_steps):
+            t0 = time.perf_counter()
+            actions, log_prob, values, mu, sigma, next_hidden = self.learner.act(self.obs, self.hidden)
+            t1 = time.perf_counter()
+            obs, rewards, dones, extras = env.step(actions.clamp(-1.0, 1.0))
+            t_sim += time.perf_counter() - t1
+            t_act += t1 - t0
+            dones = dones.bool()
+            time_outs = extras.get("time_outs", torch.zeros_like(dones)).bool()
+            storage.add(self.obs, actions, log_prob, values, mu, sigma, rewards.float(), dones, time_outs)
+            reward_sum += float(rewards.float().mean())
+            if bool(dones.any()):
+                success = extras["success"].bool()
+                ended = dones if res_of_env is None else dones & (res_of_env == self.finest)
+                succ_count += int((success & ended).sum())
+                ep_count += int(ended.sum())
+                if res_of_env is not None:
+                    for r in res_of_env.unique().tolist():
+                        m = dones & (res_of_env == r)
+                        acc = by_res.setdefault(r, [0, 0])
+                        acc[0] += int((success & m).sum())
+                        acc[1] += int(m.sum())
+            self.obs, self.hidden = obs, _mask_hidden(next_hidden, dones)
+        out: dict[str, Any] = {"time_sim_s": t_sim, "time_act_s": t_act, "episodes": ep_count,
+                               "reward_per_step": reward_sum / self.cfg.ppo.num_steps,
+                               "success": succ_count / ep_count if ep_count else None}
+        for r, (s, n) in by_res.items():
+            out[f"success_res_{r:g}"] = s / n if n else None
+        return out
+
+    def _evaluate_finest(self) -> float:
+        log = self.cfg.log
+        n_envs = log.eval_num_envs or min(log.eval_episodes, self.cfg.env.num_envs)
+        if self.eval_env is None:
+            self.eval_env = self.make_env(self.finest, n_envs, self.cfg.seed + 999_983)
+        state: dict[str, Hidden] = {"h": None}
+
+        def reset() -> None:
+            state["h"] = self.ac.initial_hidden(n_envs)
+
+        @torch.no_grad()
+        def policy(obs: torch.Tensor) -> torch.Tensor:
+            feat, state["h"] = self.ac.features(obs, state["h"])
+            return self.ac.distribution(feat).loc.clamp(-1.0, 1.0)
+
+        successes, n = run_episodes(self.eval_env, policy, log.eval_episodes, reset)
+        return successes / max(n, 1)
+
+    def _iterate(self, storage: RolloutStorage) -> tuple[dict[str, Any], str]:
+        resolution = self.scheduler.resolution
+        roll = self._rollout(storage)
+        t0 = time.perf_counter()
+        self.prev_hidden = self.learner.previous_policy_on(storage, self.prev_hidden)
+        last_values = self.learner.evaluate_last(storage, self.obs, self.hidden)
+        ppo = self.cfg.ppo
+        storage.compute_returns(last_values, ppo.gamma, ppo.lam, ppo.bootstrap_time_outs)
+        losses = self.learner.update(storage)
+        self.ac.normalizer.update(storage.obs)  # after the update, so old log-probs stay exact
+        t_update = time.perf_counter() - t0
+        samples = self.cfg.ppo.num_steps * self.env.num_envs
+        self.samples += samples
+        event = self.scheduler.observe(roll["success"], samples)
+        if event == "shift":
+            self.learner.freeze_previous_policy()
+        record: dict[str, Any] = {
+            "iteration": self.iteration, "resolution": resolution, "stage": self.scheduler.stage,
+            "samples": self.samples, "time_update_s": t_update, **roll, **losses, "event": event,
+        }
+        return record, event
+
+    # -- the loop -------------------------------------------------------------------------------
+    def train(self) -> TrainResult:
+        cfg, sched, log = self.cfg, self.cfg.schedule, self.cfg.log
+        storage: RolloutStorage | None = None
+        stop_reason = "finished" if self.scheduler.finished else ""
+        start = time.perf_counter() - self.elapsed
+        with self._progress_bar() as bar:
+            while not stop_reason:
+                env = self._ensure_env()
+                if storage is None or storage.num_envs != env.num_envs:
+                    storage = RolloutStorage(cfg.ppo.num_steps, env.num_envs, self.num_obs, self.num_actions)
+                t_iter = time.perf_counter()
+                record, event = self._iterate(storage)
+                self.iteration += 1
+                if log.eval_interval and (self.iteration % log.eval_interval == 0 or event == "done"):
+                    t_eval = time.perf_counter()
+                    self.last_eval = self._evaluate_finest()
+                    record["eval_success_finest"] = self.last_eval
+                    record["time_eval_s"] = time.perf_counter() - t_eval
+                self.elapsed = time.perf_counter() - start
+                record["time_iteration_s"] = time.perf_counter() - t_iter
+                record["wall_s"] = self.elapsed
+                self.metrics.write(record)
+                if event == "done":
+                    stop_reason = "finished"
+                elif self.iteration >= sched.max_iterations:
+                    stop_reason = "max_iterations"
+                elif sched.max_samples and self.samples >= sched.max_samples:
+                    stop_reason = "max_samples"
+                elif sched.max_wall_s and self.elapsed >= sched.max_wall_s:
+                    stop_reason = "max_wall_s"
+                if stop_reason or event == "shift" or self.iteration % log.checkpoint_interval == 0:
+                    self.save_checkpoint()
+                bar(record)
+        policy_path = self.write_policy()
+        self.metrics.close()
+        self._close(self.env)
+        self._close(self.eval_env)
+        result = TrainResult(self.out_dir, policy_path, self.scheduler.finished, self.iteration, self.samples,
+                             self.elapsed, self.scheduler.state_dict(), stop_reason)
+        summary = {k: (str(v) if isinstance(v, Path) else v) for k, v in result.__dict__.items()}
+        summary["eval_success_finest"] = self.last_eval
+        (self.out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+        return result
+
+    @contextlib.contextmanager
+    def _progress_bar(self):
+        """Yields ``update(record)``; a rich bar with Δ, success, alpha and samples when enabled."""
+        if not self.progress:
+            yield lambda record: None
+            return
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        columns = (TextColumn("[bold]PRPD"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                   TextColumn("{task.fields[info]}"))
+        with Progress(*columns, transient=False) as progress:
+            task = progress.add_task("train", total=self.cfg.schedule.max_iterations,
+                                     completed=self.iteration, info="")
+
+            def update(record: dict) -> None:
+                succ = record.get("success")
+                info = (f"Δ {record['resolution']:g}  success {'-' if succ is None else f'{succ:.2f}'}  "
+                        f"α {record.get('alpha', 0.0):.2f}  samples {record['samples']:,}")
+                if record.get("eval_success_finest") is not None:
+                    info += f"  eval@Δ{self.finest:g} {record['eval_success_finest']:.2f}"
+                progress.update(task, completed=self.iteration, info=info)
+
+            yield update

@@ -1,0 +1,91 @@
+"""Resolution scheduler (paper section "Resolution Scheduling"): walk a coarse-to-fine ladder.
+
+Training stays at the current rung until the success rate over an iteration's episodes reaches the
+rung's target (``middle_target`` on every rung but the last, ``final_target`` on the last), then
+moves one rung on. Reaching the final target at the last rung ends the schedule. Any strictly
+decreasing ladder is allowed: [70, 60, ..., 10], [70, 40, 10], or a single rung (fixed-resolution PPO).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+
+@dataclass
+class StageRecord:
+    """What happened at one rung: iterations and samples spent, and the success rate it ended with."""
+
+    resolution: float
+    iterations: int = 0
+    samples: int = 0
+    last_success: float | None = None
+    reached_target: bool = False
+
+
+@dataclass
+class ResolutionScheduler:
+    """State machine over the ladder; ``observe`` is called once per iteration."""
+
+    ladder: list[float]
+    middle_target: float
+    final_target: float
+    stage: int = 0
+    finished: bool = False
+    history: list[StageRecord] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.ladder:
+            raise ValueError("the ladder needs at least one resolution")
+        if not self.history:
+            self.history = [StageRecord(float(self.ladder[0]))]
+
+    @property
+    def resolution(self) -> float:
+        return float(self.ladder[self.stage])
+
+    @property
+    def is_final(self) -> bool:
+        return self.stage == len(self.ladder) - 1
+
+    @property
+    def target(self) -> float:
+        return self.final_target if self.is_final else self.middle_target
+
+    def observe(self, success_rate: float | None, samples: int) -> str:
+        """Account one iteration; returns "stay", "shift" (to the next rung) or "done".
+
+        ``success_rate`` is None when no episode ended in the iteration (then nothing can be judged).
+        """
+        if self.finished:
+            return "done"
+        rec = self.history[self.stage]
+        rec.iterations += 1
+        rec.samples += samples
+        if success_rate is None:
+            return "stay"
+        rec.last_success = float(success_rate)
+        if success_rate < self.target:
+            return "stay"
+        rec.reached_target = True
+        if self.is_final:
+            self.finished = True
+            return "done"
+        self.stage += 1
+        self.history.append(StageRecord(self.resolution))
+        return "shift"
+
+    def state_dict(self) -> dict:
+        """JSON-serialisable state (stored in checkpoints and the policy file's provenance)."""
+        return {
+            "ladder": list(self.ladder), "middle_target": self.middle_target,
+            "final_target": self.final_target, "stage": self.stage, "finished": self.finished,
+            "history": [asdict(h) for h in self.history],
+        }
+
+    @classmethod
+    def from_state_dict(cls, state: dict) -> ResolutionScheduler:
+        return cls(
+            ladder=[float(r) for r in state["ladder"]], middle_target=float(state["middle_target"]),
+            final_target=float(state["final_target"]), stage=int(state["stage"]),
+            finished=bool(state["finished"]), history=[StageRecord(**h) for h in state["history"]],
+        )

@@ -1,0 +1,144 @@
+"""``prpd ros``: start node sets (``up``) and evaluate policies through the nodes (``eval``)."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from prpd_core.errors import PrpdError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    ros = subparsers.add_parser(
+        "ros",
+        help="ROS 2 nodes: start node sets, sim-in-the-loop and rig evaluation",
+        description="ROS 2 side of PRPD (docs/ros.md).",
+    )
+    sub = ros.add_subparsers(dest="ros_command", metavar="ROS_COMMAND", required=True)
+
+    up = sub.add_parser("up", help="start the node set for sim or rig and keep it running until Ctrl-C")
+    up.add_argument(
+        "target",
+        choices=("sim", "sim-hardware", "rig"),
+        help="sim: sim node + policy node; sim-hardware: the sim emulates the rig and the rig's "
+        "bridge and perception nodes run on it; rig: the nodes beside the real drivers",
+    )
+    up.add_argument(
+        "--params",
+        metavar="FILE",
+        help="ROS 2 parameter YAML for the nodes (default: configs/ros/<target>.yaml)",
+    )
+    up.add_argument("--policy", metavar="FILE", help="policy file (overrides the parameter file)")
+    up.add_argument(
+        "--run-dir", metavar="DIR", default=None, help="where params and logs go (default runs/ros/up-<time>)"
+    )
+    up.add_argument("--duration", type=float, default=None, help=argparse.SUPPRESS)
+    up.set_defaults(func=cmd_up)
+
+    ev = sub.add_parser("eval", help="evaluate a policy through the nodes, one bag per trial")
+    ev.add_argument(
+        "--policy",
+        required=True,
+        metavar="FILE",
+        help="policy file from the trainer (or builtin:scoop / builtin:zero for plumbing checks); "
+        "with --rig: a comma-separated list of files",
+    )
+    ev.add_argument(
+        "--resolution", type=float, default=50.0, metavar="MM", help="simulation resolution Δ [mm]"
+    )
+    ev.add_argument("--trials", type=int, default=4, help="number of trials (sim); ignored with --rig")
+    ev.add_argument("--bags", required=True, metavar="DIR", help="folder for the trial bags and the summary")
+    ev.add_argument(
+        "--chain",
+        choices=("processed", "hardware"),
+        default="processed",
+        help="processed: /prpd/* topics straight from the sim; hardware: the sim emulates joint "
+        "states and the wrench, the rig's bridge and perception nodes run in the loop",
+    )
+    ev.add_argument("--dr-profile", default="nominal", choices=("nominal", "paper"))
+    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument(
+        "--env",
+        default="excavation",
+        choices=("excavation", "toy"),
+        help="toy: a kinematic stand-in for quick plumbing checks",
+    )
+    ev.add_argument("--mode", default="lockstep", choices=("lockstep", "realtime"))
+    ev.add_argument(
+        "--params", metavar="FILE", help="ROS 2 parameter YAML applied under the eval's own settings"
+    )
+    ev.add_argument(
+        "--rig",
+        action="store_true",
+        help="run the paper's protocol on the real rig: 5 policies x 4 rock positions per rock",
+    )
+    ev.add_argument("--rock", default="rock", help="--rig: name of the rock under test (goes into the bags)")
+    ev.set_defaults(func=cmd_eval)
+
+
+def cmd_up(args: argparse.Namespace) -> int:
+    from prpd_core.ros import launcher
+
+    params = args.params
+    if params is None:
+        default = launcher.REPO_CONFIGS / f"{args.target}.yaml"
+        params = str(default) if default.is_file() else None
+    overrides = {"policy": {"policy": _policy_arg(args.policy)}} if args.policy else {}
+    run_dir = Path(args.run_dir or f"runs/ros/up-{time.strftime('%Y%m%d-%H%M%S')}")
+    return launcher.up(args.target, params, run_dir, overrides, duration=args.duration)
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    if args.rig:
+        from prpd_core.ros.rig_protocol import run_rig_protocol
+
+        files = [p.strip() for p in args.policy.split(",") if p.strip()]
+        run_rig_protocol(files, bags=args.bags, rock=args.rock, params=args.params)
+        return 0
+    from prpd_core.ros.trial_runner import run_eval
+
+    summary = run_eval(
+        _policy_arg(args.policy),
+        args.resolution,
+        args.trials,
+        args.bags,
+        chain=args.chain,
+        dr_profile=args.dr_profile,
+        seed=args.seed,
+        env=args.env,
+        params=args.params,
+        mode=args.mode,
+    )
+    print(f"summary: {Path(args.bags) / 'summary.json'}, {Path(args.bags) / 'summary.csv'}")
+    return 0 if summary["completed"] == summary["trials"] else 1
+
+
+def _policy_arg(policy: str) -> str:
+    if policy.startswith("builtin:"):
+        return policy
+    path = Path(policy)
+    if not path.is_file():
+        raise PrpdError(f"policy file '{policy}' does not exist")
+    return str(path.resolve())
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m prpd_core.ros.cli up|eval ...``: the ``prpd ros`` group on its own."""
+    import sys
+
+    parser = argparse.ArgumentParser(prog="prpd")
+    register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["ros", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return int(args.func(args) or 0)
+    except PrpdError as exc:
+        print(f"prpd: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("prpd: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

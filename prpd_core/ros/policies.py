@@ -1,0 +1,131 @@
+"""What the policy node runs: the trainer's policy file, or a small built-in policy for tests and demos.
+
+``load(spec)``: ``spec`` is a path to a policy file (``prpd_core.rl.policy_file.load_policy``), or
+``builtin:zero``, ``builtin:constant:DX,DY,DZ,DP`` (a fixed action), ``builtin:scoop`` (a scripted
+approach-dip-lift, a sanity baseline). Every result has ``act(obs)``, ``reset()``, ``metadata``, ``sha256``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+
+from prpd_core.contract import ACTION_MAX
+from prpd_core.errors import PrpdError
+
+
+class BuiltinPolicy:
+    """Base of the built-in policies: the LoadedPolicy interface without a file."""
+
+    def __init__(self, spec: str) -> None:
+        self.spec = spec
+        self.sha256 = hashlib.sha256(spec.encode()).hexdigest()
+        self.metadata = {"builtin": spec}
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return self.act(obs)
+
+
+class ConstantPolicy(BuiltinPolicy):
+    def __init__(self, spec: str, action: np.ndarray) -> None:
+        super().__init__(spec)
+        self.action = np.asarray(action, dtype=np.float32)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self.action.copy()
+
+
+class ScoopPolicy(BuiltinPolicy):
+    """Scripted: go above-behind the rock, dip, push under it curled up, then lift straight up."""
+
+    def __init__(self, spec: str) -> None:
+        super().__init__(spec)
+        self.phase = 0
+
+    def reset(self) -> None:
+        self.phase = 0
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        rx, ry, _, flag, bx, by, bz, bp = (float(v) for v in obs)
+        lifting = flag > 0.5 or self.phase >= 3
+        if self.phase == 0:  # above and behind the rock, tines level
+            goal = np.array([rx - 0.08, ry, 0.05, 0.0])
+            if np.all(np.abs(goal[:3] - [bx, by, bz]) < 0.01):
+                self.phase = 1
+        if self.phase == 1:  # dip into the soil behind the rock
+            goal = np.array([rx - 0.08, ry, -0.03, 0.0])
+            if abs(bz + 0.03) < 0.008:
+                self.phase = 2
+        if self.phase == 2:  # push under the rock
+            goal = np.array([rx + 0.01, ry, -0.03, 0.0])
+            if bx > rx - 0.005:
+                self.phase = 3
+        if lifting:  # curl and lift
+            self.phase = 3
+            goal = np.array([bx, by, 0.15, -0.6])
+        a = (goal - np.array([bx, by, bz, bp])) / ACTION_MAX
+        return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+
+def load(spec: str):
+    """A policy object for ``spec`` (see the module docstring); PrpdError for a bad spec or file."""
+    if spec.startswith("builtin:"):
+        kind, _, arg = spec[len("builtin:") :].partition(":")
+        if kind == "zero":
+            return ConstantPolicy(spec, np.zeros(4))
+        if kind == "constant":
+            try:
+                vals = [float(v) for v in arg.split(",")]
+            except ValueError:
+                vals = []
+            if len(vals) != 4 or not all(math.isfinite(v) for v in vals):
+                raise PrpdError(f"builtin:constant needs 4 numbers 'DX,DY,DZ,DP', got '{arg}'")
+            return ConstantPolicy(spec, np.array(vals))
+        if kind == "scoop":
+            return ScoopPolicy(spec)
+        raise PrpdError(
+            f"unknown built-in policy '{spec}' (builtin:zero, builtin:constant:..., builtin:scoop)"
+        )
+    path = Path(spec)
+    if not path.is_file():
+        raise PrpdError(f"policy file '{spec}' does not exist")
+    try:
+        from prpd_core.rl.policy_file import load_policy
+    except ImportError as exc:
+        raise PrpdError(
+            f"cannot load policy files: prpd_core.rl.policy_file is unavailable ({exc})"
+        ) from None
+    try:
+        policy = load_policy(path)
+    except PrpdError:
+        raise
+    except Exception as exc:  # PolicyFileError and anything the loader lets through: one line
+        raise PrpdError(f"policy file '{spec}': {exc}") from None
+    return _Callable(policy)
+
+
+class _Callable:
+    """Adds ``__call__`` to a LoadedPolicy so the safety filter can call it directly."""
+
+    def __init__(self, policy) -> None:
+        self._p = policy
+        self.metadata = getattr(policy, "metadata", {})
+        self.sha256 = getattr(policy, "sha256", "")
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self._p.act(obs)
+
+    def reset(self) -> None:
+        self._p.reset()
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return self._p.act(obs)

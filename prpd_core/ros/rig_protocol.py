@@ -1,0 +1,269 @@
+"""The paper's real-rig protocol (``prpd ros eval --rig``): per rock, 5 policies x 4 rock positions at
+0/60/120/180 degrees on a 100 mm circle around the bucket's start = 20 trials, one bag each.
+
+Per trial: the runner drives the bucket to its start pose (targets stepped at most ACTION_MAX per agent
+step, policy disabled), the operator places the rock and confirms, the runner publishes the episode's
+start on /prpd/episode, enables the policy for T = 128 agent steps, disables it, judges the outcome from
+the topics (rock-in-bucket flag on and bucket off the ground) and lets the operator override it, then
+publishes the end event and closes the bag. E-stop, Ctrl-C and node crashes close the bag as partial.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from std_srvs.srv import SetBool
+
+from prpd_core.contract import ACTION_MAX, AGENT_DT, EPISODE_STEPS, WORKSPACE
+from prpd_core.errors import PrpdError
+from prpd_core.ros import launcher, msgs, policies
+from prpd_core.ros.bag_recorder import BagRecorder
+from prpd_core.ros.topics import CONTRACT_TOPICS, RIG_TOPICS
+from prpd_core.ros.trial_runner import (
+    RIG_ANGLES_DEG,
+    RIG_RADIUS,
+    TrialAbortError,
+    TrialResult,
+    _Ros,
+    _sigterm_to_interrupt,
+    _summarise,
+    format_table,
+)
+
+BUCKET_START = (-0.10, 0.0, 0.08, 0.0)
+GROUND_CLEARANCE = 0.02
+
+
+def rock_positions(bucket_start=BUCKET_START, radius: float = RIG_RADIUS) -> list[tuple[int, float, float]]:
+    """(angle_deg, x, y) of the four rock placements in tray."""
+    bx, by = bucket_start[0], bucket_start[1]
+    return [
+        (a, bx + radius * math.cos(math.radians(a)), by + radius * math.sin(math.radians(a)))
+        for a in RIG_ANGLES_DEG
+    ]
+
+
+def judge(flag_msg, bucket_msg, ground_height: float = 0.0) -> bool:
+    """Success from the topics: rock flagged in the bucket and the bucket off the ground."""
+    if flag_msg is None or bucket_msg is None:
+        return False
+    return bool(flag_msg.data) and float(msgs.msg_pose4(bucket_msg)[2]) > ground_height + GROUND_CLEARANCE
+
+
+def run_rig_protocol(
+    policy_files: list[str],
+    bags: str | Path,
+    rock: str = "rock",
+    params: str | None = None,
+    prompt: Callable[[str], str] = input,
+    log: Callable[[str], None] = print,
+    node_kind: str = "rig",
+    overrides: dict | None = None,
+    bucket_start=BUCKET_START,
+    steps: int = EPISODE_STEPS,
+    agent_dt: float = AGENT_DT,
+) -> dict:
+    """Run the protocol; returns the summary. ``node_kind``/``overrides`` let a simulated rig stand in."""
+    if len(policy_files) != 5:
+        log(f"note: the paper's protocol uses 5 policies, got {len(policy_files)}")
+    loaded = [policies.load(p) for p in policy_files]
+    bags = Path(bags)
+    if bags.exists() and any(bags.glob("trial_*")):
+        raise PrpdError(f"bag folder '{bags}' already holds trials; choose an empty --bags folder")
+    if not WORKSPACE.contains(np.asarray(bucket_start)):
+        raise PrpdError(f"bucket start {list(bucket_start)} is outside the workspace")
+    topics = {**CONTRACT_TOPICS, **RIG_TOPICS}
+    results: list[TrialResult] = []
+    interrupted = False
+    previous = signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
+    ros = _Ros(topics)
+    node = ros.node
+    meta = {
+        "rock": rock,
+        "protocol": "paper: 5 policies x 4 positions",
+        "agent_dt": agent_dt,
+        "episode_steps": steps,
+        "chain": "rig",
+        "resolution_mm": "real",
+        "dr_profile": "real",
+        "seed": None,
+        "policy_sha256": ",".join(p.sha256[:12] for p in loaded),
+    }
+    try:
+        for k, (pfile, pol) in enumerate(zip(policy_files, loaded, strict=True)):
+            ov = {name: dict(v) for name, v in (overrides or {}).items()}
+            ov.setdefault("policy", {}).update({"policy": pfile, "trigger": "timer", "enabled": False})
+            specs = launcher.node_set(node_kind, ov)
+            pfile_yaml = launcher.write_params(
+                specs, bags / f"params_policy{k}.yaml", launcher.load_params_file(params)
+            )
+            group = launcher.ProcessGroup(specs, pfile_yaml, bags / f"logs_policy{k}").start()
+
+            def alive(group=group) -> None:
+                dead = group.crashed()
+                if dead:
+                    raise TrialAbortError(f"node crash: {dead[0][0]} exited with {dead[0][1]}")
+
+            try:
+                node.wait_service(node.enable_client, 120.0, alive)
+                for angle, rx, ry in rock_positions(bucket_start):
+                    i = len(results)
+                    results.append(
+                        _rig_trial(
+                            node,
+                            i,
+                            k,
+                            pfile,
+                            pol.sha256,
+                            angle,
+                            rx,
+                            ry,
+                            rock,
+                            bags,
+                            bucket_start,
+                            steps,
+                            agent_dt,
+                            prompt,
+                            log,
+                            alive,
+                        )
+                    )
+            finally:
+                group.stop()
+    except KeyboardInterrupt:
+        interrupted = True
+        log("interrupted: the open bag is closed as partial")
+    finally:
+        rec = node.recorder
+        if rec is not None and not rec.closed:
+            rec.close(outcome="interrupted", partial=True)
+            results.append(TrialResult(len(results), -1, None, "interrupted", True, 0, 0.0, str(rec.path)))
+        ros.close()
+        signal.signal(signal.SIGTERM, previous)
+    summary = _summarise(results, meta, bags, interrupted)
+    log(format_table(summary))
+    if interrupted:
+        raise KeyboardInterrupt
+    return summary
+
+
+def _home(node, bucket_start, agent_dt: float, alive, timeout: float = 60.0) -> None:
+    """Step the bucket target from the measured pose to the start pose (policy disabled)."""
+    t_end = time.monotonic() + timeout
+    goal = np.asarray(bucket_start, dtype=float)
+    while "bucket_pose" not in node.latest:
+        alive()
+        if time.monotonic() > t_end:
+            raise TrialAbortError("no bucket pose: is the arm driver running?")
+        time.sleep(0.05)
+    target = WORKSPACE.clamp(msgs.msg_pose4(node.latest["bucket_pose"]))
+    while True:
+        alive()
+        target = target + np.clip(goal - target, -ACTION_MAX, ACTION_MAX)
+        node.pub_target.publish(msgs.pose4_msg(target, node.get_clock().now().to_msg()))
+        time.sleep(agent_dt)
+        measured = msgs.msg_pose4(node.latest["bucket_pose"])
+        if np.all(np.abs(measured[:3] - goal[:3]) < 0.005) and abs(measured[3] - goal[3]) < 0.02:
+            return
+        if time.monotonic() > t_end:
+            raise TrialAbortError("homing timed out")
+
+
+def _rig_trial(
+    node, i, k, pfile, sha, angle, rx, ry, rock, bags, bucket_start, steps, agent_dt, prompt, log, alive
+) -> TrialResult:
+    path = bags / f"trial_{i:03d}"
+    start_position = f"{angle} deg: rock at ({rx:.3f}, {ry:.3f}) m in tray"
+    log(f"trial {i}: policy {k} ({Path(pfile).name}), {start_position}")
+    node.call(node.enable_client, SetBool.Request(data=False), 30.0, alive)
+    prompt(
+        f"  clear the tray around the bucket start, then press Enter to move the bucket to "
+        f"{list(bucket_start)} "
+    )
+    _home(node, bucket_start, agent_dt, alive)
+    prompt(
+        f"  place rock '{rock}' at x = {rx:.3f} m, y = {ry:.3f} m ({angle} deg on the 100 mm circle) and "
+        f"press Enter "
+    )
+    t0 = time.monotonic()
+    rec = BagRecorder(
+        path,
+        {
+            "trial_index": i,
+            "policy_index": k,
+            "policy": pfile,
+            "policy_sha256": sha,
+            "start_position": start_position,
+            "angle_deg": angle,
+            "rock": rock,
+            "resolution_mm": "real",
+            "dr_profile": "real",
+            "seed": None,
+            "chain": "rig",
+        },
+    )
+    node.set_recorder(rec)
+    outcome, partial, success, override = "interrupted", True, None, False
+    try:
+        try:
+            node.pub_episode.publish(
+                msgs.event_msg(
+                    {
+                        "event": "start",
+                        "episode": i,
+                        "trial": i,
+                        "angle_deg": angle,
+                        "rock": rock,
+                        "policy_sha256": sha,
+                    }
+                )
+            )
+            resp = node.call(node.enable_client, SetBool.Request(data=True), 30.0, alive)
+            if not resp.success:
+                raise TrialAbortError(f"enable refused: {resp.message}")
+            t_end = time.monotonic() + steps * agent_dt
+            while time.monotonic() < t_end:
+                alive()
+                time.sleep(0.05)
+            node.call(node.enable_client, SetBool.Request(data=False), 30.0, alive)
+            auto = judge(node.latest.get("rock_in_bucket"), node.latest.get("bucket_pose"))
+            answer = (
+                prompt(
+                    f"  topics say {'SUCCESS' if auto else 'FAILURE'}; Enter to accept, "
+                    f"'s' success, 'f' failure: "
+                )
+                .strip()
+                .lower()
+            )
+            success = {"s": True, "f": False}.get(answer[:1], auto)
+            override = success != auto
+            outcome, partial = ("success" if success else "failure"), False
+            node.pub_episode.publish(
+                msgs.event_msg(
+                    {"event": "end", "episode": i, "success": success, "operator_override": override}
+                )
+            )
+            time.sleep(0.1)
+        except TrialAbortError as exc:
+            outcome = str(exc)
+    finally:
+        node.set_recorder(None)
+        rec.close(outcome=outcome, partial=partial, extra={"success": success, "operator_override": override})
+    return TrialResult(
+        i,
+        i,
+        success,
+        outcome,
+        partial,
+        steps,
+        round(time.monotonic() - t0, 2),
+        str(path),
+        start_position,
+        sha,
+        {"policy_index": k, "operator_override": override},
+    )

@@ -1,0 +1,164 @@
+"""The policy node's safety filter, without ROS: inputs in, a bucket target (or a hold) out.
+
+Rules (docs/ros.md "Safety"):
+- an input is accepted only when it is finite, in frame ``tray`` and inside plausible bounds (rock in the
+  tray, bucket near the workspace); rejected inputs are never used and age like missing ones;
+- when any of the three inputs is missing or older than ``input_timeout`` the filter holds: it repeats
+  the last target (a zero step) and says why;
+- a non-finite action is a hold; actions are clipped to [-1, 1], scaled by ACTION_MAX, integrated onto
+  the current target, clamped to the WORKSPACE box, and the step from the previous target is limited
+  to ACTION_MAX per call;
+- the target starts at the measured bucket pose at enable time, which must itself be inside the box
+  (else enabling is refused), so no published target is ever outside the box or a step above the limit;
+- e-stop disables the filter until it is released and enabled again.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from prpd_core.contract import ACTION_MAX, NUM_ACTIONS, NUM_OBS, WORKSPACE, Workspace
+
+ROCK = "rock"
+FLAG = "flag"
+BUCKET = "bucket"
+INPUTS = (ROCK, FLAG, BUCKET)
+
+
+@dataclass
+class SafetyConfig:
+    workspace: Workspace = WORKSPACE
+    action_max: np.ndarray = field(default_factory=lambda: ACTION_MAX.astype(np.float64))
+    input_timeout: float = 0.5
+    """Seconds after which an input counts as stale (node clock; sim time under use_sim_time)."""
+    rock_limit: float = 0.5
+    """|rock_x|, |rock_y| above this [m] is outside the tray: the camera saw something else."""
+    bucket_margin: float = 0.10
+    """A measured bucket pose further than this outside the workspace box is rejected as implausible."""
+    frame_id: str = "tray"
+
+
+@dataclass
+class Decision:
+    """What the node should do now: publish ``target`` (a 4-vector) or nothing; ``reason`` explains."""
+
+    target: np.ndarray | None
+    reason: str
+    hold: bool = False
+    obs: np.ndarray | None = None
+
+
+class SafetyFilter:
+    """Holds the latest accepted inputs and the integrated target; see the module docstring."""
+
+    def __init__(self, config: SafetyConfig | None = None) -> None:
+        self.cfg = config or SafetyConfig()
+        self._low = np.asarray(self.cfg.workspace.low, dtype=np.float64)
+        self._high = np.asarray(self.cfg.workspace.high, dtype=np.float64)
+        self.values: dict[str, np.ndarray] = {}
+        self.stamps: dict[str, float] = {}
+        self.target: np.ndarray | None = None
+        self.enabled = False
+        self.estop = False
+        self.rejected = 0
+
+    # --- inputs --------------------------------------------------------------------------------
+    def set_rock(self, stamp: float, frame_id: str, x: float, y: float, pitch: float) -> str | None:
+        v = np.array([x, y, pitch], dtype=np.float64)
+        if frame_id != self.cfg.frame_id:
+            return self._reject(f"rock pose in frame '{frame_id}', expected '{self.cfg.frame_id}'")
+        if not np.all(np.isfinite(v)) or not math.isfinite(stamp):
+            return self._reject("rock pose not finite")
+        if abs(x) > self.cfg.rock_limit or abs(y) > self.cfg.rock_limit:
+            return self._reject(f"rock at ({x:.3f}, {y:.3f}) m is outside the tray")
+        return self._store(ROCK, stamp, v)
+
+    def set_flag(self, stamp: float, value: bool) -> str | None:
+        if not math.isfinite(stamp):
+            return self._reject("flag stamp not finite")
+        return self._store(FLAG, stamp, np.array([1.0 if value else 0.0]))
+
+    def set_bucket(self, stamp: float, frame_id: str, pose: np.ndarray) -> str | None:
+        v = np.asarray(pose, dtype=np.float64).reshape(4)
+        if frame_id != self.cfg.frame_id:
+            return self._reject(f"bucket pose in frame '{frame_id}', expected '{self.cfg.frame_id}'")
+        if not np.all(np.isfinite(v)) or not math.isfinite(stamp):
+            return self._reject("bucket pose not finite")
+        m = self.cfg.bucket_margin
+        if np.any(v < self._low - m) or np.any(v > self._high + m):
+            return self._reject(f"bucket pose {np.round(v, 3).tolist()} far outside the workspace")
+        return self._store(BUCKET, stamp, v)
+
+    def _store(self, key: str, stamp: float, v: np.ndarray) -> None:
+        self.values[key] = v
+        self.stamps[key] = stamp
+        return None
+
+    def _reject(self, why: str) -> str:
+        self.rejected += 1
+        return why
+
+    # --- state ---------------------------------------------------------------------------------
+    def enable(self, on: bool) -> tuple[bool, str]:
+        """Enable (target from the measured bucket pose) or disable; returns (ok, message)."""
+        if not on:
+            self.enabled, self.target = False, None
+            return True, "disabled"
+        if self.estop:
+            return False, "e-stop is active"
+        bucket = self.values.get(BUCKET)
+        if bucket is None:
+            return False, "no bucket pose received yet"
+        if not self.cfg.workspace.contains(bucket, tol=1e-4):
+            return False, f"bucket pose {np.round(bucket, 3).tolist()} is outside the workspace box"
+        self.target = np.clip(bucket, self._low, self._high)
+        self.enabled = True
+        return True, "enabled"
+
+    def set_estop(self, on: bool) -> None:
+        self.estop = bool(on)
+        if self.estop:
+            self.enabled, self.target = False, None
+
+    def observation(self) -> np.ndarray | None:
+        """The contract observation from the latest accepted inputs, or None if one is missing."""
+        if any(k not in self.values for k in INPUTS):
+            return None
+        r, f, b = self.values[ROCK], self.values[FLAG], self.values[BUCKET]
+        return np.array([r[0], r[1], r[2], f[0], b[0], b[1], b[2], b[3]], dtype=np.float32)
+
+    def stale(self, now: float) -> list[str]:
+        """Names of the inputs that are missing or older than the timeout at time ``now``."""
+        return [k for k in INPUTS if k not in self.stamps or now - self.stamps[k] > self.cfg.input_timeout]
+
+    # --- the step ------------------------------------------------------------------------------
+    def step(self, now: float, policy) -> Decision:
+        """One agent step at time ``now`` with ``policy`` (a callable obs (8,) -> action (4,))."""
+        if self.estop:
+            return Decision(None, "e-stop")
+        if not self.enabled or self.target is None:
+            return Decision(None, "disabled")
+        stale = self.stale(now)
+        if stale:
+            return Decision(self.target.copy(), "holding: stale or missing input " + ",".join(stale), True)
+        obs = self.observation()
+        assert obs is not None and obs.shape == (NUM_OBS,)
+        try:
+            action = np.asarray(policy(obs), dtype=np.float64).reshape(NUM_ACTIONS)
+        except Exception as exc:  # a failing policy must not move the arm
+            return Decision(self.target.copy(), f"holding: policy failed ({type(exc).__name__}: {exc})", True)
+        if not np.all(np.isfinite(action)):
+            return Decision(self.target.copy(), "holding: non-finite action", True, obs)
+        return Decision(self.apply(action), "ok", False, obs)
+
+    def apply(self, action: np.ndarray) -> np.ndarray:
+        """Integrate one action onto the target with the clamp and the step limit; returns the target."""
+        prev = self.target
+        a = np.clip(action, -1.0, 1.0)
+        new = np.clip(prev + a * self.cfg.action_max, self._low, self._high)
+        new = prev + np.clip(new - prev, -self.cfg.action_max, self.cfg.action_max)
+        self.target = new
+        return new.copy()

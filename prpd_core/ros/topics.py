@@ -1,0 +1,44 @@
+"""Topic and service names of docs/contract.md, one place for every node and the recorder."""
+
+from __future__ import annotations
+
+TOPICS: dict[str, str] = {
+    "clock": "/clock",
+    "rock_pose": "/prpd/rock_pose",
+    "rock_in_bucket": "/prpd/rock_in_bucket",
+    "bucket_pose": "/prpd/bucket_pose",
+    "bucket_target": "/prpd/bucket_target",
+    "episode": "/prpd/episode",
+    "estop": "/prpd/estop",
+    "policy_status": "/prpd/policy_status",
+    "joint_states": "/joint_states",
+    "joint_trajectory": "/scaled_joint_trajectory_controller/joint_trajectory",
+    "color_image": "/camera/camera/color/image_raw",
+    "color_info": "/camera/camera/color/camera_info",
+    "depth_image": "/camera/camera/aligned_depth_to_color/image_raw",
+    "wrench": "/robotiq_force_torque_sensor_broadcaster/wrench",
+    "reset": "/prpd/reset",
+    "enable": "/prpd/enable",
+}
+
+CONTRACT_TOPICS: dict[str, str] = {
+    "/clock": "rosgraph_msgs/msg/Clock",
+    "/prpd/rock_pose": "geometry_msgs/msg/PoseStamped",
+    "/prpd/rock_in_bucket": "std_msgs/msg/Bool",
+    "/prpd/bucket_pose": "geometry_msgs/msg/PoseStamped",
+    "/prpd/bucket_target": "geometry_msgs/msg/PoseStamped",
+    "/prpd/episode": "std_msgs/msg/String",
+    "/prpd/estop": "std_msgs/msg/Bool",
+    "/prpd/policy_status": "std_msgs/msg/String",
+}
+"""Recorded in every trial bag."""
+
+RIG_TOPICS: dict[str, str] = {
+    "/joint_states": "sensor_msgs/msg/JointState",
+    "/scaled_joint_trajectory_controller/joint_trajectory": "trajectory_msgs/msg/JointTrajectory",
+    "/robotiq_force_torque_sensor_broadcaster/wrench": "geometry_msgs/msg/WrenchStamped",
+    "/camera/camera/color/camera_info": "sensor_msgs/msg/CameraInfo",
+    "/camera/camera/color/image_raw": "sensor_msgs/msg/Image",
+    "/camera/camera/aligned_depth_to_color/image_raw": "sensor_msgs/msg/Image",
+}
+"""Also recorded in hardware-chain and rig trials."""

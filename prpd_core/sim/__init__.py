@@ -1,0 +1,1 @@
+"""Variable-resolution rock-excavation simulator: scene geometry, domain randomisation, engines, task."""

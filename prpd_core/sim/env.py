@@ -1,0 +1,188 @@
+"""Batched excavation environment (rsl_rl VecEnv convention) over a physics backend.
+
+``step`` takes (N, 4) actions in [-1, 1] and returns ``(obs, rewards, dones, extras)`` as torch tensors;
+environments that finish are reset automatically (see docs/contract.md, "Batched environment API").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+
+from prpd_core.contract import ACTION_MAX, AGENT_DT, EPISODE_STEPS, NUM_ACTIONS, NUM_OBS, WORKSPACE
+from prpd_core.errors import PrpdError
+from prpd_core.sim import task
+from prpd_core.sim.randomization import EpisodeParams, check_profile, sample_episode
+from prpd_core.sim.scene import BucketGeometry, Scene, check_resolution_mm, generate_scene
+
+BACKENDS = ("newton", "pybullet")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """What one batched environment simulates."""
+
+    resolution_mm: float = 50.0
+    num_envs: int = 16
+    dr_profile: str = "paper"
+    backend: str = "newton"
+    device: str = "cpu"
+    seed: int = 0
+    episode_steps: int = EPISODE_STEPS
+
+    def validated(self) -> EnvConfig:
+        """Return self after checking every field, raising a one-line error naming a bad value."""
+        check_resolution_mm(self.resolution_mm)
+        check_profile(self.dr_profile)
+        if self.backend not in BACKENDS:
+            raise PrpdError(f"unknown backend {self.backend!r}; choose one of {', '.join(BACKENDS)}")
+        if not isinstance(self.num_envs, int) or self.num_envs < 1:
+            raise PrpdError(f"num_envs must be a positive integer, got {self.num_envs!r}")
+        if not isinstance(self.episode_steps, int) or self.episode_steps < 1:
+            raise PrpdError(f"episode_steps must be a positive integer, got {self.episode_steps!r}")
+        check_device(self.device)
+        return self
+
+
+def check_device(device: str) -> str:
+    """Return ``device`` if Warp and torch both know it ('cpu', 'cuda', 'cuda:N'), else raise."""
+    import warp as wp  # noqa: PLC0415
+
+    try:
+        wp.get_device(device)
+        torch.device(device)
+    except (RuntimeError, ValueError) as exc:
+        raise PrpdError(f"unknown or unavailable device {device!r} ({str(exc).splitlines()[0]})") from None
+    return device
+
+
+def make_backend(name: str, device: str, resolution_mm: float):
+    """The physics backend called ``name`` with its settings for Δ."""
+    if name == "newton":
+        from prpd_core.sim.newton_backend import NewtonBackend, settings_for  # noqa: PLC0415
+
+        return NewtonBackend(device=device, settings=settings_for(resolution_mm))
+    from prpd_core.sim.pybullet_backend import PybulletBackend  # noqa: PLC0415
+
+    return PybulletBackend(resolution_mm=resolution_mm)
+
+
+class ExcavationVecEnv:
+    """N rock-excavation environments at one resolution, stepped together."""
+
+    num_obs = NUM_OBS
+    num_actions = NUM_ACTIONS
+
+    def __init__(self, config: EnvConfig):
+        self.config = config.validated()
+        self.num_envs = config.num_envs
+        self.max_episode_length = config.episode_steps
+        self.resolution_mm = float(config.resolution_mm)
+        self.device = torch.device(config.device)
+        self.bucket = BucketGeometry()
+        self.rng = np.random.default_rng(config.seed)
+        self.backend = make_backend(config.backend, config.device, self.resolution_mm)
+        self.episode_step = 0
+        self.scenes: list[Scene] = []
+        self.params: list[EpisodeParams] = []
+        self._obs = self.reset()
+
+    # ------------------------------------------------------------------ VecEnv
+    def reset(self) -> torch.Tensor:
+        """Start new episodes in every environment (new rock shapes and placements)."""
+        self.params = [sample_episode(self.config.dr_profile, self.rng) for _ in range(self.num_envs)]
+        self.scenes = [generate_scene(self.resolution_mm, p, self.rng) for p in self.params]
+        self.backend.build(self.scenes)
+        self.bucket_target = np.array([s.bucket_start for s in self.scenes], dtype=np.float32)
+        self.episode_step = 0
+        self._rock_half = np.array([s.rock_half_height for s in self.scenes])
+        self._obs = self._observe()
+        return self._obs
+
+    def get_observations(self) -> torch.Tensor:
+        """The current observation (N, 8)."""
+        return self._obs
+
+    def step(self, actions: torch.Tensor | np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, dict]:
+        """Apply (N, 4) actions for one agent step; returns ``(obs, rewards, dones, extras)``."""
+        a = np.asarray(actions.detach().cpu() if isinstance(actions, torch.Tensor) else actions, dtype=np.float64)
+        if a.shape != (self.num_envs, NUM_ACTIONS):
+            raise PrpdError(f"actions must have shape ({self.num_envs}, {NUM_ACTIONS}), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            bad = int(np.argwhere(~np.isfinite(a))[0, 0])
+            raise PrpdError(f"non-finite action for environment {bad}: {a[bad].tolist()}")
+        delta = np.clip(a, -1.0, 1.0) * ACTION_MAX
+        self.bucket_target = WORKSPACE.clamp((self.bucket_target + delta).astype(np.float32))
+        self.backend.step(self.bucket_target, AGENT_DT)
+        self.bucket_target = self.backend.bucket_pose.astype(np.float32)  # the torque limit may hold it back
+        self.episode_step += 1
+        rock_pos, _ = self.backend.rock_pose()
+        if not np.all(np.isfinite(rock_pos)):
+            raise PrpdError("the physics produced a non-finite rock state; lower the time step")
+        rewards = torch.as_tensor(rock_pos[:, 2], dtype=torch.float32, device=self.device)
+        done = self.episode_step >= self.max_episode_length
+        dones = torch.full((self.num_envs,), done, dtype=torch.bool, device=self.device)
+        extras: dict = {"time_outs": dones.clone()}
+        if done:
+            truth = self.ground_truth()
+            succ = task.success(truth["rock_pos"], truth["rock_in_bucket"], truth["bucket_pose"], self.scenes,
+                                self.bucket)
+            extras["success"] = torch.as_tensor(succ, device=self.device)
+            extras["final_observation"] = self._observe()
+            extras["episode"] = {"success": float(succ.mean()), "final_rock_height": float(rock_pos[:, 2].mean())}
+            self._obs = self.reset()
+        else:
+            extras["success"] = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
+            self._obs = self._observe()
+        return self._obs, rewards, dones, extras
+
+    def close(self) -> None:
+        """Release the backend (worker processes, if any)."""
+        close = getattr(self.backend, "close", None)
+        if close is not None:
+            close()
+
+    # ------------------------------------------------------------------ state
+    def ground_truth(self) -> dict[str, np.ndarray]:
+        """Noise-free state for the sim node and checks (see docs/contract.md)."""
+        rock_pos, rock_quat = self.backend.rock_pose()
+        bucket_pose = self.backend.bucket_pose.astype(np.float64)
+        return {
+            "rock_pos": rock_pos,
+            "rock_quat": rock_quat,
+            "bucket_pose": bucket_pose,
+            "bucket_target": self.bucket_target.astype(np.float64),
+            "rock_in_bucket": task.rock_in_bucket(rock_pos, bucket_pose, self._rock_half, self.bucket),
+            "ground_height": np.array([s.ground_z for s in self.scenes]),
+            "step": self.episode_step,
+        }
+
+    def _observe(self) -> torch.Tensor:
+        truth = self.ground_truth()
+        obs = task.observe(truth["rock_pos"], truth["rock_quat"], truth["rock_in_bucket"], truth["bucket_pose"],
+                           self.params, self.rng)
+        return torch.as_tensor(obs, device=self.device)
+
+    def describe(self) -> dict:
+        """Resolved configuration and scene sizes, for logs and run records."""
+        return {
+            **asdict(self.config),
+            "particles_per_env": [len(s.soil_positions) for s in self.scenes],
+            "rock_cubes_per_env": [len(s.rock_cube_offsets) for s in self.scenes],
+            "agent_dt": AGENT_DT,
+            "backend_settings": asdict(self.backend.settings) if hasattr(self.backend, "settings") else {},
+        }
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate."""
+    if trials == 0:
+        return (0.0, 1.0)
+    p = successes / trials
+    denom = 1 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denom
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))

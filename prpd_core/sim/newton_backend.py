@@ -1,0 +1,286 @@
+"""Newton (XPBD) physics backend: many excavation worlds in one Newton model, stepped together.
+
+Each environment is one Newton world: spherical soil particles of diameter Δ, a rock body made of Δ
+box shapes, a kinematic fork bucket that collides with the rock only (collision group and
+``has_particle_collision=False``), a floor and four tray walls. Worlds are laid out on a grid far
+apart, because Newton's particle hash grid spans all worlds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from prpd_core.sim.scene import BucketGeometry, Scene
+
+WORLD_SPACING = 1.0
+"""Distance between neighbouring worlds [m] (far beyond any particle or bucket reach)."""
+GROUP_STATIC, GROUP_BUCKET, GROUP_ROCK = 1, 2, -1  # rock (-1) meets both; bucket (2) meets the rock only
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """XPBD settings; ``substeps`` per agent step."""
+
+    substeps: int = 10
+    iterations: int = 8
+    soft_contact_relaxation: float = 0.9
+    """Particle contacts are summed (Jacobi) on the rock: the more grains under it, the lower this must be."""
+    rigid_contact_relaxation: float = 0.8
+    sleep_speed: float = 0.05
+    """Particles slower than this [m/s] for ``sleep_steps`` consecutive substeps have their velocity zeroed."""
+    sleep_steps: int = 10
+
+
+@wp.kernel
+def _drive_bucket(
+    body_q: wp.array[wp.transform],
+    body_qd: wp.array[wp.spatial_vector],
+    bucket_body: wp.array[wp.int32],
+    origin: wp.array[wp.vec3],
+    start: wp.array[wp.vec4],
+    target: wp.array[wp.vec4],
+    fraction: float,
+    inv_duration: float,
+):
+    env = wp.tid()
+    s = start[env]
+    g = target[env]
+    p = s + (g - s) * fraction
+    b = bucket_body[env]
+    q = wp.quat_from_axis_angle(wp.vec3(0.0, 1.0, 0.0), p[3])
+    body_q[b] = wp.transform(origin[env] + wp.vec3(p[0], p[1], p[2]), q)
+    v = (g - s) * inv_duration
+    body_qd[b] = wp.spatial_vector(wp.vec3(v[0], v[1], v[2]), wp.vec3(0.0, v[3], 0.0))
+
+
+@wp.kernel
+def _sleep_particles(
+    particle_qd: wp.array[wp.vec3],
+    particle_mass: wp.array[float],
+    particle_inv_mass: wp.array[float],
+    calm_steps: wp.array[wp.int32],
+    awake: wp.array[wp.int32],
+    sleep_speed: float,
+    sleep_steps: int,
+):
+    """Sleeping soil: a particle calm for ``sleep_steps`` substeps is frozen (velocity 0, infinite mass)
+    until a moving body touches it; frozen particles still collide, so they carry the rock like rigid
+    ground instead of letting a 1 kg rock sink through grains a thousand times lighter."""
+    i = wp.tid()
+    if awake[i] != 0 or wp.length(particle_qd[i]) >= sleep_speed:
+        calm_steps[i] = 0
+        particle_inv_mass[i] = 1.0 / particle_mass[i]
+        return
+    calm_steps[i] = wp.min(calm_steps[i] + 1, sleep_steps)
+    if calm_steps[i] >= sleep_steps:
+        particle_qd[i] = wp.vec3(0.0, 0.0, 0.0)
+        particle_inv_mass[i] = 0.0
+
+
+@wp.kernel
+def _wake_rock_contacts(
+    contact_count: wp.array[wp.int32],
+    contact_particle: wp.array[wp.int32],
+    contact_shape: wp.array[wp.int32],
+    shape_body: wp.array[wp.int32],
+    body_qd: wp.array[wp.spatial_vector],
+    awake: wp.array[wp.int32],
+    moving_speed: float,
+):
+    c = wp.tid()
+    if c >= contact_count[0]:
+        return
+    body = shape_body[contact_shape[c]]
+    if body < 0:
+        return
+    v = body_qd[body]
+    if wp.length(wp.spatial_top(v)) + 0.05 * wp.length(wp.spatial_bottom(v)) > moving_speed:
+        awake[contact_particle[c]] = 1
+
+
+def settings_for(resolution_mm: float) -> SolverSettings:
+    """Solver settings used at resolution Δ: the relaxation falls as more grains support the rock."""
+    if resolution_mm >= 40:
+        return SolverSettings(soft_contact_relaxation=0.9)
+    if resolution_mm >= 25:
+        return SolverSettings(soft_contact_relaxation=0.2)
+    return SolverSettings(soft_contact_relaxation=0.1)
+
+
+class NewtonBackend:
+    """Steps N excavation worlds with Newton's XPBD solver on one Warp device."""
+
+    name = "newton"
+
+    def __init__(self, device: str = "cpu", settings: SolverSettings | None = None,
+                 bucket: BucketGeometry | None = None):
+        import newton  # noqa: PLC0415  (heavy import, only when this backend is used)
+
+        self._newton = newton
+        self.device = device
+        self.settings = settings or SolverSettings()
+        self.bucket = bucket or BucketGeometry()
+        self.num_envs = 0
+
+    # ---------------------------------------------------------------- build
+    def build(self, scenes: list[Scene]) -> None:
+        """(Re)build the model with one world per scene and reset its state."""
+        newton = self._newton
+        builder = newton.ModelBuilder()
+        particle_world, rock_bodies, bucket_bodies, origins = [], [], [], []
+        for env, scene in enumerate(scenes):
+            origin = self._origin(env)
+            origins.append(origin)
+            builder.begin_world()
+            self._add_tray(builder, scene, origin)
+            rock_bodies.append(self._add_rock(builder, scene, origin))
+            bucket_bodies.append(self._add_bucket(builder, scene, origin))
+            pos = scene.soil_positions + origin
+            n = len(pos)
+            builder.add_particles(
+                pos=[tuple(p) for p in pos], vel=[(0.0, 0.0, 0.0)] * n,
+                mass=[scene.soil_particle_mass] * n, radius=[scene.resolution / 2] * n,
+            )
+            particle_world.extend([env] * n)
+            builder.end_world()
+        model = builder.finalize(device=self.device)
+        model.particle_mu = 1.0
+        model.soft_contact_mu = 1.0
+        self.model = model
+        self.scenes = scenes
+        self.num_envs = len(scenes)
+        self.origins = np.array(origins)
+        self.rock_bodies = np.array(rock_bodies)
+        self.bucket_bodies = np.array(bucket_bodies)
+        self.particle_world = np.array(particle_world)
+        self.solver = newton.solvers.SolverXPBD(
+            model, iterations=self.settings.iterations,
+            soft_contact_relaxation=self.settings.soft_contact_relaxation,
+            rigid_contact_relaxation=self.settings.rigid_contact_relaxation,
+        )
+        self.state_0, self.state_1 = model.state(), model.state()
+        self.control = model.control()
+        self.pipeline = newton.CollisionPipeline(model)
+        self.contacts = self.pipeline.contacts()
+        with wp.ScopedDevice(self.device):
+            self._bucket_body_wp = wp.array(self.bucket_bodies.astype(np.int32), dtype=wp.int32)
+            self._origin_wp = wp.array(self.origins.astype(np.float32), dtype=wp.vec3)
+            # The soil starts asleep: the scene generator stacks it at rest.
+            self._calm = wp.full(max(model.particle_count, 1), self.settings.sleep_steps, dtype=wp.int32)
+            if model.particle_count and self.settings.sleep_steps > 0:
+                model.particle_inv_mass.zero_()
+            self._awake = wp.zeros(max(model.particle_count, 1), dtype=wp.int32)
+        force = np.zeros((model.body_count, 6), dtype=np.float32)
+        for env, scene in enumerate(scenes):
+            force[rock_bodies[env], :3] = scene.rock_external_force
+        for state in (self.state_0, self.state_1):
+            state.body_f.assign(force)
+        self.bucket_pose = np.array([s.bucket_start for s in scenes], dtype=np.float32)
+        self._set_bucket(self.bucket_pose, self.bucket_pose, 1.0, 1.0)
+
+    def _origin(self, env: int) -> np.ndarray:
+        side = 8
+        return np.array([(env % side) * WORLD_SPACING, (env // side) * WORLD_SPACING, 0.0])
+
+    def _add_tray(self, builder, scene: Scene, origin: np.ndarray) -> None:
+        cfg = self._newton.ModelBuilder.ShapeConfig(mu=1.0, collision_group=GROUP_STATIC)
+        half, t = scene.tray_half_width, 0.02
+        cx, cy = scene.tray_centre_xy
+        wall_h = (scene.ground_z - scene.floor_z) + 0.06
+        zc = scene.floor_z + wall_h / 2
+        boxes = [((cx, cy, scene.floor_z - t), (half + 2 * t, half + 2 * t, t))]
+        for sx, sy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            centre = (cx + sx * (half + t), cy + sy * (half + t), zc)
+            extent = (t, half + 2 * t, wall_h / 2) if sx else (half + 2 * t, t, wall_h / 2)
+            boxes.append((centre, extent))
+        for centre, (hx, hy, hz) in boxes:
+            xform = wp.transform(wp.vec3(*(origin + np.array(centre))), wp.quat_identity())
+            builder.add_shape_box(-1, xform=xform, hx=hx, hy=hy, hz=hz, cfg=cfg)
+
+    def _add_rock(self, builder, scene: Scene, origin: np.ndarray) -> int:
+        cfg = self._newton.ModelBuilder.ShapeConfig(mu=scene.friction, density=0.0, collision_group=GROUP_ROCK)
+        inertia = wp.mat33(*scene.rock_inertia.ravel().tolist())
+        body = builder.add_body(
+            xform=wp.transform(wp.vec3(*(origin + scene.rock_position)), wp.quat_identity()),
+            mass=scene.rock_mass, inertia=inertia, lock_inertia=True,
+        )
+        h = scene.resolution / 2
+        for offset in scene.rock_cube_offsets:
+            builder.add_shape_box(body, xform=wp.transform(wp.vec3(*offset), wp.quat_identity()),
+                                  hx=h, hy=h, hz=h, cfg=cfg)
+        return body
+
+    def _add_bucket(self, builder, scene: Scene, origin: np.ndarray) -> int:
+        cfg = self._newton.ModelBuilder.ShapeConfig(
+            mu=scene.friction, density=0.0, collision_group=GROUP_BUCKET, has_particle_collision=False,
+        )
+        x, y, z, pitch = scene.bucket_start
+        q = wp.quat_from_axis_angle(wp.vec3(0.0, 1.0, 0.0), float(pitch))
+        body = builder.add_body(xform=wp.transform(wp.vec3(*(origin + [x, y, z])), q), is_kinematic=True)
+        for centre, (hx, hy, hz) in self.bucket.boxes():
+            builder.add_shape_box(body, xform=wp.transform(wp.vec3(*centre), wp.quat_identity()),
+                                  hx=float(hx), hy=float(hy), hz=float(hz), cfg=cfg)
+        return body
+
+    # ---------------------------------------------------------------- step
+    def _set_bucket(self, start: np.ndarray, target: np.ndarray, fraction: float, duration: float) -> None:
+        """Pose the kinematic buckets at ``fraction`` of the way from ``start`` to ``target`` (N, 4)."""
+        with wp.ScopedDevice(self.device):
+            wp.launch(_drive_bucket, dim=self.num_envs,
+                      inputs=[self.state_0.body_q, self.state_0.body_qd, self._bucket_body_wp, self._origin_wp,
+                              wp.array(start.astype(np.float32), dtype=wp.vec4),
+                              wp.array(target.astype(np.float32), dtype=wp.vec4),
+                              float(fraction), 1.0 / duration])
+
+    def step(self, bucket_target: np.ndarray, duration: float) -> None:
+        """Advance every world by ``duration`` seconds, moving the bucket linearly to ``bucket_target``.
+
+        ``bucket_target`` is (N, 4) [x, y, z, pitch] in each world's tray frame. The kinematic bucket's
+        pose and velocity are written before every substep (the solver does not move kinematic bodies).
+        """
+        cfg = self.settings
+        dt = duration / cfg.substeps
+        start, target = self.bucket_pose, np.asarray(bucket_target, dtype=np.float32)
+        model, contacts = self.model, self.contacts
+        for k in range(cfg.substeps):
+            self._set_bucket(start, target, k / cfg.substeps, duration)
+            self.pipeline.collide(self.state_0, contacts)
+            self.solver.step(self.state_0, self.state_1, self.control, contacts, dt)
+            self.state_0, self.state_1 = self.state_1, self.state_0
+            if model.particle_count and cfg.sleep_steps > 0:
+                with wp.ScopedDevice(self.device):
+                    self._awake.zero_()
+                    wp.launch(_wake_rock_contacts, dim=contacts.soft_contact_max,
+                              inputs=[contacts.soft_contact_count, contacts.soft_contact_particle,
+                                      contacts.soft_contact_shape, model.shape_body, self.state_0.body_qd,
+                                      self._awake, cfg.sleep_speed])
+                    wp.launch(_sleep_particles, dim=model.particle_count,
+                              inputs=[self.state_0.particle_qd, model.particle_mass, model.particle_inv_mass,
+                                      self._calm, self._awake, cfg.sleep_speed, cfg.sleep_steps])
+        self._set_bucket(start, target, 1.0, duration)
+        self.bucket_pose = target.copy()
+
+    # ---------------------------------------------------------------- read
+    def rock_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rock centre of mass (N, 3) in each tray frame and orientation (N, 4, xyzw)."""
+        q = self.state_0.body_q.numpy()[self.rock_bodies].copy()
+        return q[:, :3] - self.origins, q[:, 3:7]
+
+    def rock_velocity(self) -> np.ndarray:
+        """Rock linear velocity (N, 3)."""
+        return self.state_0.body_qd.numpy()[self.rock_bodies, :3].copy()
+
+    def soil_positions(self) -> np.ndarray:
+        """All particle positions (P, 3) in their own world's tray frame; see ``particle_world``."""
+        if not self.model.particle_count:
+            return np.zeros((0, 3))
+        return self.state_0.particle_q.numpy().copy() - self.origins[self.particle_world]
+
+    def soil_velocities(self) -> np.ndarray:
+        """All particle velocities (P, 3) as reported by the solver."""
+        if not self.model.particle_count:
+            return np.zeros((0, 3))
+        return self.state_0.particle_qd.numpy().copy()

@@ -1,0 +1,191 @@
+"""Scene generation: pure geometry from the resolution Δ, one episode's parameters and a seed.
+
+The soil is ``round(V_soil / Δ³)`` particles of side Δ stacked on a Δ grid in a square tray; the rock is
+``round(V_rock / Δ³)`` Δ-cubes joined face-to-face at random (one rigid body), partly buried. Nothing
+here knows a physics engine: every backend builds its world from a :class:`Scene`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from prpd_core.contract import WORKSPACE
+from prpd_core.errors import PrpdError
+from prpd_core.sim.randomization import EpisodeParams
+
+TRAY_WIDTH = 0.15
+"""Inner side of the square tray [m]; the soil depth follows from the soil volume."""
+BUCKET_START = np.array([-0.15, 0.0, 0.06, 0.0])
+"""Nominal bucket start [x, y, z, pitch] in ``tray``: behind the rock, tines level, above the soil."""
+RESOLUTION_RANGE_MM = (5.0, 100.0)
+_FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]])
+
+
+@dataclass(frozen=True)
+class BucketGeometry:
+    """Fork bucket: tines along +x from the root, a back plate along +z (bucket frame, metres)."""
+
+    tine_length: float = 0.12
+    tine_width: float = 0.008
+    tine_thickness: float = 0.006
+    tine_count: int = 5
+    width: float = 0.12
+    plate_height: float = 0.08
+    plate_thickness: float = 0.006
+
+    def boxes(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(centre, half extents) of every box of the bucket in its own frame."""
+        boxes = []
+        half = np.array([self.tine_length / 2, self.tine_width / 2, self.tine_thickness / 2])
+        for y in np.linspace(-(self.width - self.tine_width) / 2, (self.width - self.tine_width) / 2,
+                             self.tine_count):
+            boxes.append((np.array([self.tine_length / 2, y, 0.0]), half))
+        plate_half = np.array([self.plate_thickness / 2, self.width / 2, self.plate_height / 2])
+        boxes.append((np.array([-self.plate_thickness / 2, 0.0, self.plate_height / 2]), plate_half))
+        return boxes
+
+
+@dataclass(frozen=True)
+class Scene:
+    """One environment's initial state and constants (``tray`` frame, SI units)."""
+
+    resolution: float                  # Δ [m]
+    soil_positions: np.ndarray         # (n, 3) particle centres
+    soil_particle_mass: float
+    rock_cube_offsets: np.ndarray      # (m, 3) cube centres relative to the rock's centre of mass
+    rock_position: np.ndarray          # (3,) centre of mass at rest
+    rock_mass: float
+    rock_inertia: np.ndarray           # (3, 3) about the centre of mass
+    floor_z: float                     # tray floor height
+    ground_z: float                    # undisturbed soil surface (0 + ground bias)
+    tray_half_width: float
+    tray_centre_xy: np.ndarray         # (2,) the soil block (and its walls) is centred on the rock's grid
+    bucket_start: np.ndarray           # (4,) [x, y, z, pitch], inside the workspace
+    friction: float
+    rock_external_force: np.ndarray    # (3,) [N]
+    torque_weight: np.ndarray          # (3,) per-axis load-limit scale
+
+    @property
+    def rock_half_height(self) -> float:
+        """Half the rock's vertical extent at rest."""
+        return float(self.rock_cube_offsets[:, 2].max() - self.rock_cube_offsets[:, 2].min()
+                     + self.resolution) / 2
+
+
+def check_resolution_mm(resolution_mm: float) -> float:
+    """Return Δ in mm if finite and inside [5, 100], else raise a one-line error naming it."""
+    try:
+        value = float(resolution_mm)
+    except (TypeError, ValueError):
+        raise PrpdError(f"resolution {resolution_mm!r} is not a number (mm)") from None
+    low, high = RESOLUTION_RANGE_MM
+    if not math.isfinite(value) or not low <= value <= high:
+        raise PrpdError(f"resolution {resolution_mm!r} mm is outside [{low:g}, {high:g}] mm")
+    return value
+
+
+def count_for_volume(volume: float, resolution: float) -> int:
+    """Number of Δ-cubes whose total volume is nearest ``volume`` (at least one)."""
+    return max(1, round(volume / resolution**3))
+
+
+def random_polycube(count: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` integer cells grown face-to-face from one cell, choosing cell and face at random."""
+    cells = [(0, 0, 0)]
+    occupied = {cells[0]}
+    while len(cells) < count:
+        base = np.array(cells[rng.integers(len(cells))])
+        cell = tuple(int(v) for v in base + _FACES[rng.integers(6)])
+        if cell not in occupied:
+            occupied.add(cell)
+            cells.append(cell)
+    return np.array(cells, dtype=np.int64)
+
+
+def polycube_inertia(offsets: np.ndarray, cube_mass: float, side: float) -> np.ndarray:
+    """Inertia tensor about the centre of mass of equal cubes centred at ``offsets`` (COM-relative)."""
+    inertia = np.eye(3) * len(offsets) * cube_mass * side**2 / 6.0
+    for r in offsets:
+        inertia += cube_mass * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+    return inertia
+
+
+def grid_width(resolution: float) -> int:
+    """Soil grid cells per horizontal axis at resolution Δ (the block is about ``TRAY_WIDTH`` wide)."""
+    return max(1, round(TRAY_WIDTH / resolution))
+
+
+def _soil_cells(resolution: float, count: int, floor_z: float, centre_xy: np.ndarray,
+                rock_cells: set[tuple[int, int, int]]) -> np.ndarray:
+    """Centres of ``count`` grid cells filled layer by layer from the floor, skipping the rock's cells.
+
+    The grid is aligned with the rock's cubes (cell (i, j, k) is centred at ``centre_xy + (i, j) Δ`` and
+    ``floor_z + (k + 1/2) Δ``), so rock and soil tile space without overlap at every resolution.
+    """
+    per_axis = grid_width(resolution)
+    # Rock cell (0, 0) sits at the grid cell nearest the block centre.
+    idx = np.arange(per_axis) - (per_axis - 1) // 2
+    centres: list[tuple[float, float, float]] = []
+    level = 0
+    while len(centres) < count:
+        for i in idx:
+            for j in idx:
+                if (int(i), int(j), level) in rock_cells:
+                    continue
+                centres.append((centre_xy[0] + i * resolution, centre_xy[1] + j * resolution,
+                                floor_z + (level + 0.5) * resolution))
+                if len(centres) == count:
+                    break
+            if len(centres) == count:
+                break
+        level += 1
+    return np.array(centres)
+
+
+def generate_scene(resolution_mm: float, params: EpisodeParams, rng: np.random.Generator) -> Scene:
+    """Build one environment's scene at resolution Δ (mm) from one episode's parameters."""
+    res = check_resolution_mm(resolution_mm) * 1e-3
+    soil_count = count_for_volume(params.soil_volume, res)
+    rock_count = count_for_volume(params.rock_volume, res)
+    ground_z = float(params.ground_height_bias)
+    floor_z = ground_z - params.soil_volume / TRAY_WIDTH**2
+
+    cells = random_polycube(rock_count, rng)
+    cells -= cells.min(axis=0) * np.array([0, 0, 1])  # lowest rock cube at k = 0 before burial
+    height_cells = int(cells[:, 2].max()) + 1
+    # Partly buried: nominally half the rock below the soil surface, then the DR offset, on the grid.
+    bottom = ground_z - height_cells * res / 2 + params.rock_init_bias_xyz[2]
+    k0 = int(np.clip(round((bottom - floor_z) / res), 0, None))
+    cells[:, 2] += k0
+    centre_xy = np.asarray(params.rock_init_bias_xyz[:2], dtype=float)
+    cube_centres = np.column_stack([centre_xy[0] + cells[:, 0] * res, centre_xy[1] + cells[:, 1] * res,
+                                    floor_z + (cells[:, 2] + 0.5) * res])
+    rock_xyz = cube_centres.mean(axis=0)
+    offsets = cube_centres - rock_xyz
+    rock_mass = float(params.rock_mass)
+    soil = _soil_cells(res, soil_count, floor_z, centre_xy, {tuple(int(v) for v in c) for c in cells})
+
+    bucket = BUCKET_START.copy()
+    bucket[:3] += params.bucket_init_bias_xyz
+    bucket = WORKSPACE.clamp(bucket)
+    bucket[2] = max(bucket[2], ground_z + 0.03)  # never start with the tines inside the soil
+    return Scene(
+        resolution=res,
+        soil_positions=soil,
+        soil_particle_mass=float(params.soil_mass) / soil_count,
+        rock_cube_offsets=offsets,
+        rock_position=rock_xyz,
+        rock_mass=rock_mass,
+        rock_inertia=polycube_inertia(offsets, rock_mass / rock_count, res),
+        floor_z=floor_z,
+        ground_z=ground_z,
+        tray_half_width=grid_width(res) * res / 2,
+        tray_centre_xy=centre_xy + ((grid_width(res) - 1) % 2) * res / 2,
+        bucket_start=bucket,
+        friction=float(params.friction),
+        rock_external_force=np.asarray(params.rock_external_force, dtype=float),
+        torque_weight=np.asarray(params.bucket_torque_weight_xyz, dtype=float),
+    )

@@ -1,0 +1,70 @@
+"""The excavation task, independent of the physics engine: observation, reward, success, DR noise.
+
+Inputs are ground-truth arrays read from a backend; outputs follow ``prpd_core.contract``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from prpd_core.sim.randomization import EpisodeParams
+from prpd_core.sim.scene import BucketGeometry, Scene
+
+
+def rock_pitch(quat_xyzw: np.ndarray) -> np.ndarray:
+    """Pitch of (N, 4) rock orientations: angle of the rock's x axis in the tray x-z plane [rad]."""
+    x, y, z, w = (quat_xyzw[:, i] for i in range(4))
+    r00 = 1 - 2 * (y * y + z * z)
+    r20 = 2 * (x * z - w * y)
+    return np.arctan2(-r20, r00)
+
+
+def rock_in_bucket(rock_pos: np.ndarray, bucket_pose: np.ndarray, rock_half_height: np.ndarray,
+                   bucket: BucketGeometry) -> np.ndarray:
+    """True where the rock's centre lies on the fork: over the tines, inside the width, resting on them.
+
+    Positions are (N, 3), bucket poses (N, 4) [x, y, z, pitch]; the test is made in the bucket frame.
+    """
+    d = rock_pos - bucket_pose[:, :3]
+    c, s = np.cos(bucket_pose[:, 3]), np.sin(bucket_pose[:, 3])
+    # Rotation about +y by pitch maps bucket -> tray; its inverse maps tray -> bucket.
+    bx = c * d[:, 0] - s * d[:, 2]
+    bz = s * d[:, 0] + c * d[:, 2]
+    by = d[:, 1]
+    on_tines = (bx > -0.01) & (bx < bucket.tine_length + 0.01)
+    inside = np.abs(by) < bucket.width / 2 + 0.01
+    resting = (bz > 0.0) & (bz < rock_half_height + bucket.tine_thickness + 0.02)
+    return on_tines & inside & resting
+
+
+def bucket_lowest_z(bucket_pose: np.ndarray, bucket: BucketGeometry) -> np.ndarray:
+    """Lowest height of the tines (root or tip) for (N, 4) bucket poses."""
+    tip_z = bucket_pose[:, 2] - np.sin(bucket_pose[:, 3]) * bucket.tine_length
+    return np.minimum(bucket_pose[:, 2], tip_z) - bucket.tine_thickness / 2
+
+
+def success(rock_pos: np.ndarray, in_bucket: np.ndarray, bucket_pose: np.ndarray, scenes: list[Scene],
+            bucket: BucketGeometry) -> np.ndarray:
+    """The contract's success: rock above the ground, held in the bucket, bucket off the ground."""
+    ground = np.array([s.ground_z for s in scenes])
+    half = np.array([s.rock_half_height for s in scenes])
+    rock_clear = rock_pos[:, 2] - half > ground
+    bucket_clear = bucket_lowest_z(bucket_pose, bucket) > ground
+    return rock_clear & in_bucket & bucket_clear
+
+
+def observe(rock_pos: np.ndarray, rock_quat: np.ndarray, in_bucket: np.ndarray, bucket_pose: np.ndarray,
+            params: list[EpisodeParams], rng: np.random.Generator) -> np.ndarray:
+    """The (N, 8) float32 observation, with the episode's DR noise, bias and flag errors applied."""
+    n = len(params)
+    bias = np.array([p.rock_obs_bias_xy for p in params])
+    half_width = np.array([p.rock_obs_noise_xy for p in params])[:, None]
+    noise = rng.uniform(-1.0, 1.0, (n, 2)) * half_width
+    error_rate = np.array([p.rock_in_bucket_error_rate for p in params])
+    flip = rng.random(n) < error_rate
+    obs = np.empty((n, 8), dtype=np.float32)
+    obs[:, 0:2] = rock_pos[:, :2] + bias + noise
+    obs[:, 2] = rock_pitch(rock_quat)
+    obs[:, 3] = np.logical_xor(in_bucket, flip)
+    obs[:, 4:8] = bucket_pose
+    return obs

@@ -1,0 +1,1 @@
+"""The PRPD policy node and the UR5e bridge."""

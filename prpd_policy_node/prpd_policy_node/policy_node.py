@@ -1,0 +1,204 @@
+"""policy_node: runs the trainer's policy file at the agent rate and publishes /prpd/bucket_target.
+
+Inputs /prpd/rock_pose, /prpd/rock_in_bucket, /prpd/bucket_pose build the contract observation; the
+safety filter (prpd_core.ros.safety) clamps, limits, rejects and holds. /prpd/enable (std_srvs/SetBool)
+arms it (inputs are cleared; the target starts at the next bucket pose), /prpd/estop (Bool) stops it.
+``trigger``: ``timer`` acts every ``agent_dt`` on the node clock (the rig; sim time under use_sim_time),
+``on_input`` acts once per new observation (rock and bucket poses with one new stamp plus a flag
+received since the last step: the sim's lockstep mode). /prpd/policy_status reports holds and state.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Bool, String
+from std_srvs.srv import SetBool
+
+from prpd_core.contract import ACTION_MAX, AGENT_DT
+from prpd_core.errors import PrpdError
+from prpd_core.ros import msgs, policies
+from prpd_core.ros.node_utils import declare, run
+from prpd_core.ros.safety import BUCKET, SafetyConfig, SafetyFilter
+from prpd_core.ros.topics import TOPICS
+
+
+class PolicyNode(Node):
+    def __init__(self, **node_kwargs) -> None:
+        super().__init__("prpd_policy", **node_kwargs)
+        p = declare(
+            self,
+            {
+                "policy": (
+                    "",
+                    "policy file (trainer output) or builtin:zero|builtin:constant:DX,DY,DZ,DP|builtin:scoop",
+                ),
+                "trigger": ("timer", "timer (every agent_dt) or on_input (once per new observation)"),
+                "agent_dt": (AGENT_DT, "agent step [s] on the node clock"),
+                "input_timeout": (0.5, "inputs older than this [s] make the node hold"),
+                "action_max": ([float(v) for v in ACTION_MAX], "per-step maxima [m, m, m, rad]"),
+                "rock_limit": (0.5, "|rock x|, |rock y| above this [m] are rejected as outside the tray"),
+                "enabled": (False, "start enabled (otherwise wait for /prpd/enable)"),
+            },
+        )
+        if p["trigger"] not in ("timer", "on_input"):
+            raise PrpdError(f"trigger '{p['trigger']}' is not timer or on_input")
+        if not p["policy"]:
+            raise PrpdError("parameter 'policy' is empty: give a policy file or builtin:...")
+        self.p = p
+        self.policy = policies.load(p["policy"])
+        amax = np.asarray(p["action_max"], dtype=np.float64)
+        if amax.shape != (4,) or not np.all(np.isfinite(amax)) or np.any(amax <= 0):
+            raise PrpdError(f"action_max must be 4 positive numbers, got {list(p['action_max'])}")
+        self.safety = SafetyFilter(
+            SafetyConfig(
+                action_max=amax, input_timeout=float(p["input_timeout"]), rock_limit=float(p["rock_limit"])
+            )
+        )
+        self.on_input = p["trigger"] == "on_input"
+        self.armed = bool(p["enabled"])
+        self.flag_fresh = False
+        self.last_acted = -math.inf
+        self.last_reason = ""
+        self.steps = 0
+        self.compute_ms: list[float] = []
+
+        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_target = self.create_publisher(PoseStamped, TOPICS["bucket_target"], reliable)
+        self.pub_status = self.create_publisher(String, TOPICS["policy_status"], QoSProfile(depth=20))
+        self.create_subscription(PoseStamped, TOPICS["rock_pose"], self.on_rock, reliable)
+        self.create_subscription(Bool, TOPICS["rock_in_bucket"], self.on_flag, reliable)
+        self.create_subscription(PoseStamped, TOPICS["bucket_pose"], self.on_bucket, reliable)
+        self.create_subscription(Bool, TOPICS["estop"], self.on_estop, reliable)
+        self.create_service(SetBool, TOPICS["enable"], self.on_enable)
+        if not self.on_input:
+            self.create_timer(float(p["agent_dt"]), self.act)
+        self.get_logger().info(
+            f"policy node up: policy={p['policy']} sha256={self.policy.sha256[:12]} trigger={p['trigger']}"
+        )
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # --- inputs ------------------------------------------------------------------------------------
+    def on_rock(self, msg: PoseStamped) -> None:
+        x, y, _, pitch = msgs.msg_pose4(msg)
+        self.report_reject(
+            self.safety.set_rock(msgs.stamp_to_sec(msg.header.stamp), msg.header.frame_id, x, y, pitch)
+        )
+        self.maybe_act()
+
+    def on_flag(self, msg: Bool) -> None:
+        # Bool has no header: receive time; on_input runs in the observations' own time.
+        t = self.now()
+        if self.on_input and self.safety.stamps:
+            t = max(t, *self.safety.stamps.values())
+        self.safety.set_flag(t, bool(msg.data))
+        self.flag_fresh = True
+        self.maybe_act()
+
+    def on_bucket(self, msg: PoseStamped) -> None:
+        why = self.safety.set_bucket(
+            msgs.stamp_to_sec(msg.header.stamp), msg.header.frame_id, msgs.msg_pose4(msg)
+        )
+        self.report_reject(why)
+        if why is None and self.armed and not self.safety.enabled:
+            ok, message = self.safety.enable(True)
+            self.status("enabled" if ok else "refused", message)
+            if not ok:
+                self.armed = False
+        self.maybe_act()
+
+    def on_estop(self, msg: Bool) -> None:
+        if msg.data and not self.safety.estop:
+            self.armed = False
+            self.status("estop", "e-stop: holding, re-enable after release")
+        self.safety.set_estop(bool(msg.data))
+
+    def on_enable(self, request, response):
+        if not request.data:
+            self.armed = False
+            self.safety.enable(False)
+            response.success, response.message = True, "disabled"
+            self.status("disabled", "disabled by /prpd/enable")
+            return response
+        if self.safety.estop:
+            response.success, response.message = False, "e-stop is active"
+            return response
+        last = self.safety.values.get(BUCKET)
+        if last is not None and not self.safety.cfg.workspace.contains(last, tol=1e-4):
+            response.success = False
+            response.message = f"bucket pose {np.round(last, 3).tolist()} is outside the workspace box"
+            return response
+        # Start from fresh inputs only: what is stored may belong to the previous episode.
+        self.safety.enable(False)
+        self.safety.values.clear()
+        self.safety.stamps.clear()
+        self.flag_fresh = False
+        self.last_acted = -math.inf
+        self.policy.reset()
+        self.armed = True
+        response.success, response.message = True, "armed: starts at the next bucket pose"
+        self.status("armed", response.message)
+        return response
+
+    # --- the step ----------------------------------------------------------------------------------
+    def maybe_act(self) -> None:
+        if not self.on_input or not self.safety.enabled:
+            return
+        st = self.safety.stamps
+        if (
+            "rock" in st
+            and BUCKET in st
+            and st["rock"] == st[BUCKET]
+            and st[BUCKET] > self.last_acted
+            and self.flag_fresh
+        ):
+            self.act()
+
+    def act(self) -> None:
+        t0 = time.perf_counter()
+        now = self.now()
+        if self.on_input:  # lockstep: the observation's own time is "now"
+            now = max(now, self.safety.stamps.get(BUCKET, now))
+        decision = self.safety.step(now, self.policy)
+        if decision.target is None:
+            return
+        if self.on_input:
+            self.last_acted = self.safety.stamps.get(BUCKET, now)
+            self.flag_fresh = False
+        self.pub_target.publish(msgs.pose4_msg(decision.target, msgs.sec_to_stamp(now)))
+        self.steps += 1
+        self.compute_ms.append((time.perf_counter() - t0) * 1e3)
+        if len(self.compute_ms) > 10000:
+            del self.compute_ms[:5000]
+        if decision.hold:
+            self.status("hold", decision.reason)
+        elif self.last_reason != "ok":
+            self.status("running", "ok")
+
+    def report_reject(self, why: str | None) -> None:
+        if why is not None:
+            self.status("rejected", why)
+
+    def status(self, state: str, reason: str) -> None:
+        if reason != self.last_reason:
+            self.get_logger().info(f"{state}: {reason}")
+        self.last_reason = reason
+        self.pub_status.publish(
+            String(data=json.dumps({"state": state, "reason": reason, "steps": self.steps}))
+        )
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(PolicyNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

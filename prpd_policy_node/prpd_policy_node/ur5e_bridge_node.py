@@ -1,0 +1,85 @@
+"""ur5e_bridge: /prpd/bucket_target -> UR5e analytic IK (solution nearest the current joints, within the
+joint limits) -> /scaled_joint_trajectory_controller/joint_trajectory (one point, reached in
+``move_time`` s). Targets are refused (and reported) when unreachable, non-finite, in another frame, or
+when no /joint_states has arrived, or when a joint would move more than ``max_joint_step`` rad."""
+
+from __future__ import annotations
+
+import numpy as np
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from prpd_core.contract import AGENT_DT
+from prpd_core.ros import msgs
+from prpd_core.ros.kinematics import DEFAULT_TOOL_OFFSET, DEFAULT_TRAY_IN_BASE, JOINT_NAMES, BucketKinematics
+from prpd_core.ros.node_utils import declare, run
+from prpd_core.ros.topics import TOPICS
+
+
+class Ur5eBridge(Node):
+    def __init__(self, **node_kwargs) -> None:
+        super().__init__("prpd_ur5e_bridge", **node_kwargs)
+        p = declare(
+            self,
+            {
+                "tray_in_base": (list(DEFAULT_TRAY_IN_BASE), "tray in base_link [x y z qx qy qz qw]"),
+                "tool_offset": (list(DEFAULT_TOOL_OFFSET), "bucket frame in tool0 [x y z qx qy qz qw]"),
+                "move_time": (AGENT_DT, "time_from_start of the single trajectory point [s]"),
+                "max_joint_step": (0.5, "refuse a target needing a larger joint move than this [rad]"),
+            },
+        )
+        self.p = p
+        self.kin = BucketKinematics(p["tray_in_base"], p["tool_offset"])
+        self.q: np.ndarray | None = None
+        self.refused = 0
+        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub = self.create_publisher(JointTrajectory, TOPICS["joint_trajectory"], reliable)
+        self.create_subscription(JointState, TOPICS["joint_states"], self.on_joints, reliable)
+        self.create_subscription(PoseStamped, TOPICS["bucket_target"], self.on_target, reliable)
+
+    def on_joints(self, msg: JointState) -> None:
+        q = msgs.joints_from_msg(msg, JOINT_NAMES)
+        if q is not None and np.all(np.isfinite(q)):
+            self.q = q
+
+    def refuse(self, why: str) -> None:
+        self.refused += 1
+        self.get_logger().warn(f"bucket target refused: {why}", throttle_duration_sec=1.0)
+
+    def on_target(self, msg: PoseStamped) -> None:
+        if msg.header.frame_id != "tray":
+            return self.refuse(f"frame '{msg.header.frame_id}' is not tray")
+        target = msgs.msg_pose4(msg)
+        if not np.all(np.isfinite(target)):
+            return self.refuse("not finite")
+        if self.q is None:
+            return self.refuse("no /joint_states yet")
+        q = self.kin.inverse(target, self.q)
+        if q is None:
+            return self.refuse(f"{np.round(target, 3).tolist()} is unreachable within the joint limits")
+        step = float(np.max(np.abs(q - self.q)))
+        if step > self.p["max_joint_step"]:
+            return self.refuse(f"needs a joint move of {step:.2f} rad > max_joint_step")
+        traj = JointTrajectory()
+        traj.header.stamp = msg.header.stamp
+        traj.joint_names = list(JOINT_NAMES)
+        sec = float(self.p["move_time"])
+        traj.points = [
+            JointTrajectoryPoint(
+                positions=[float(v) for v in q],
+                time_from_start=Duration(sec=int(sec), nanosec=int((sec % 1) * 1e9)),
+            )
+        ]
+        self.pub.publish(traj)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(Ur5eBridge, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""The PRPD simulation node: one simulated excavation environment behind the rig's topics."""

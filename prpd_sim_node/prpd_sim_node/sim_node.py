@@ -1,0 +1,219 @@
+"""sim_node: one environment of the batched simulator behind the contract's topics.
+
+Publishes /clock, /prpd/rock_pose, /prpd/rock_in_bucket, /prpd/bucket_pose, /prpd/episode (JSON start /
+step / end events); service /prpd/reset (std_srvs/Trigger). ``mode``: ``lockstep`` advances exactly one
+agent step per command (and re-sends the current observation every ``republish_period`` s while it
+waits), ``realtime`` steps on a wall timer at ``agent_dt`` towards the latest command. ``chain``:
+``processed`` consumes /prpd/bucket_target; ``hardware`` consumes the UR controller's JointTrajectory and
+also publishes /joint_states (bucket pose through UR5e IK) and the force-sensor wrench, so the
+perception and driver chain runs in the loop (camera images: not yet, see docs/ros.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, String
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory
+
+from prpd_core.contract import AGENT_DT
+from prpd_core.errors import PrpdError
+from prpd_core.ros import msgs
+from prpd_core.ros.kinematics import DEFAULT_TOOL_OFFSET, DEFAULT_TRAY_IN_BASE, JOINT_NAMES, BucketKinematics
+from prpd_core.ros.node_utils import declare, run
+from prpd_core.ros.sim_session import SimSession, make_env
+from prpd_core.ros.topics import TOPICS
+
+GRAVITY = 9.81
+
+
+class SimNode(Node):
+    def __init__(self, **node_kwargs) -> None:
+        super().__init__("prpd_sim", **node_kwargs)
+        p = declare(
+            self,
+            {
+                "env": (
+                    "excavation",
+                    "excavation (the batched simulator) or toy (kinematic stand-in for tests)",
+                ),
+                "resolution_mm": (50.0, "simulation resolution Δ [mm]"),
+                "dr_profile": ("nominal", "domain randomisation profile: nominal or paper"),
+                "backend": ("newton", "physics backend of the simulator"),
+                "seed": (0, "environment seed"),
+                "mode": ("lockstep", "lockstep (one step per command) or realtime (timer at agent_dt)"),
+                "chain": (
+                    "processed",
+                    "processed (/prpd/bucket_target in) or hardware (joint trajectory in)",
+                ),
+                "agent_dt": (AGENT_DT, "seconds per agent step (sim time; wall time in realtime mode)"),
+                "republish_period": (
+                    0.25,
+                    "lockstep: wall seconds between re-sends of the waiting observation",
+                ),
+                "auto_reset": (False, "start the next episode by itself when one ends"),
+                "tray_in_base": (list(DEFAULT_TRAY_IN_BASE), "tray in base_link [x y z qx qy qz qw]"),
+                "tool_offset": (list(DEFAULT_TOOL_OFFSET), "bucket frame in tool0 [x y z qx qy qz qw]"),
+                "rock_mass": (1.0, "hardware chain: rock mass [kg] behind the emulated wrench"),
+                "wrench_noise": (0.0, "hardware chain: std of the emulated force noise [N]"),
+                "wrench_frame": ("tool0", "hardware chain: frame_id of the emulated wrench"),
+            },
+        )
+        if p["mode"] not in ("lockstep", "realtime"):
+            raise PrpdError(f"mode '{p['mode']}' is not lockstep or realtime")
+        if p["chain"] not in ("processed", "hardware"):
+            raise PrpdError(f"chain '{p['chain']}' is not processed or hardware")
+        self.p = p
+        self.hardware = p["chain"] == "hardware"
+        env = make_env(p["env"], float(p["resolution_mm"]), p["dr_profile"], p["backend"], int(p["seed"]))
+        self.session = SimSession(
+            env, float(p["resolution_mm"]), p["dr_profile"], int(p["seed"]), float(p["agent_dt"])
+        )
+        self.kin = BucketKinematics(p["tray_in_base"], p["tool_offset"])
+        self.rng = np.random.default_rng(int(p["seed"]) + 7)
+        self.q = None
+        self.latest_target: np.ndarray | None = None
+        self.stepped_since_republish = False
+
+        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_clock = self.create_publisher(Clock, TOPICS["clock"], 10)
+        self.pub_rock = self.create_publisher(PoseStamped, TOPICS["rock_pose"], reliable)
+        self.pub_flag = self.create_publisher(Bool, TOPICS["rock_in_bucket"], reliable)
+        self.pub_bucket = self.create_publisher(PoseStamped, TOPICS["bucket_pose"], reliable)
+        self.pub_episode = self.create_publisher(String, TOPICS["episode"], QoSProfile(depth=50))
+        if self.hardware:
+            self.pub_joints = self.create_publisher(JointState, TOPICS["joint_states"], reliable)
+            self.pub_wrench = self.create_publisher(WrenchStamped, TOPICS["wrench"], reliable)
+            self.create_subscription(
+                JointTrajectory, TOPICS["joint_trajectory"], self.on_trajectory, reliable
+            )
+        else:
+            self.create_subscription(PoseStamped, TOPICS["bucket_target"], self.on_target, reliable)
+        self.create_service(Trigger, TOPICS["reset"], self.on_reset)
+        if p["mode"] == "realtime":
+            self.create_timer(float(p["agent_dt"]), self.on_realtime_tick)
+        else:
+            self.create_timer(float(p["republish_period"]), self.on_republish)
+        self.start_episode()
+        self.get_logger().info(
+            f"sim node up: env={p['env']} Δ={p['resolution_mm']} mm dr={p['dr_profile']} "
+            f"mode={p['mode']} chain={p['chain']}"
+        )
+
+    # --- episodes --------------------------------------------------------------------------------
+    def start_episode(self) -> dict:
+        out = self.session.reset()
+        self.latest_target = None
+        if self.hardware:
+            self.q = self.kin.home(out.obs[4:8])
+        for e in out.events:
+            self.pub_episode.publish(msgs.event_msg(e))
+        self.publish_observation(out.obs)
+        return out.events[0]
+
+    def on_reset(self, request, response):
+        try:
+            event = self.start_episode()
+            response.success, response.message = True, f"episode {event['episode']} started"
+        except PrpdError as exc:
+            response.success, response.message = False, str(exc)
+        return response
+
+    def advance(self, target: np.ndarray) -> None:
+        if not self.session.active:
+            return
+        try:
+            out = self.session.step(target)
+        except PrpdError as exc:
+            self.get_logger().warn(f"command ignored: {exc}")
+            return
+        self.stepped_since_republish = True
+        for e in out.events:
+            self.pub_episode.publish(msgs.event_msg(e))
+        if out.done:
+            self.publish_clock()
+            if self.p["auto_reset"]:
+                self.start_episode()
+        else:
+            self.publish_observation(out.obs)
+
+    # --- inputs ------------------------------------------------------------------------------------
+    def on_target(self, msg: PoseStamped) -> None:
+        if msg.header.frame_id != "tray":
+            self.get_logger().warn(f"bucket target in frame '{msg.header.frame_id}' ignored")
+            return
+        self.command(msgs.msg_pose4(msg))
+
+    def on_trajectory(self, msg: JointTrajectory) -> None:
+        if not msg.points:
+            return
+        try:
+            idx = [list(msg.joint_names).index(n) for n in JOINT_NAMES]
+        except ValueError:
+            self.get_logger().warn(f"trajectory joints {list(msg.joint_names)} are not the UR5e's")
+            return
+        q = np.array([msg.points[-1].positions[i] for i in idx])
+        self.command(self.kin.forward(q))
+
+    def command(self, target: np.ndarray) -> None:
+        if not np.all(np.isfinite(target)):
+            self.get_logger().warn("non-finite bucket target ignored")
+            return
+        self.latest_target = target
+        if self.p["mode"] == "lockstep":
+            self.advance(target)
+
+    def on_realtime_tick(self) -> None:
+        if not self.session.active:
+            return
+        target = self.latest_target
+        if target is None:  # no command yet: hold
+            target = np.asarray(self.session.env.ground_truth()["bucket_target"])[0]
+        self.advance(target)
+
+    def on_republish(self) -> None:
+        if self.session.active and not self.stepped_since_republish and self.session.obs is not None:
+            self.publish_observation(self.session.obs)
+        self.stepped_since_republish = False
+
+    # --- outputs -----------------------------------------------------------------------------------
+    def publish_clock(self) -> None:
+        self.pub_clock.publish(Clock(clock=msgs.sec_to_stamp(self.session.sim_time)))
+
+    def publish_observation(self, obs: np.ndarray) -> None:
+        """Flag first, bucket pose last: the policy node acts when rock and bucket share a stamp."""
+        stamp = msgs.sec_to_stamp(self.session.sim_time)
+        self.publish_clock()
+        rock_z = float(np.asarray(self.session.env.ground_truth()["rock_pos"])[0, 2])
+        flag = bool(obs[3] > 0.5)
+        if self.hardware:
+            sigma = float(self.p["wrench_noise"])
+            force = self.p["rock_mass"] * GRAVITY * float(flag) + (
+                self.rng.normal(0.0, sigma) if sigma > 0 else 0.0
+            )
+            self.pub_wrench.publish(msgs.wrench_msg((0.0, 0.0, force), stamp, self.p["wrench_frame"]))
+        else:
+            self.pub_flag.publish(Bool(data=flag))
+        self.pub_rock.publish(msgs.pose4_msg([obs[0], obs[1], obs[2]], stamp, z=rock_z))
+        if self.hardware:
+            q = self.kin.inverse(obs[4:8], self.q)
+            if q is None:
+                self.get_logger().error(f"bucket pose {obs[4:8].tolist()} unreachable: joint states held")
+            else:
+                self.q = q
+            self.pub_joints.publish(msgs.joint_state_msg(JOINT_NAMES, self.q, stamp))
+        else:
+            self.pub_bucket.publish(msgs.pose4_msg(obs[4:8], stamp))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(SimNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

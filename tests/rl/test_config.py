@@ -1,0 +1,65 @@
+"""Config system: the shipped YAMLs load; unknown keys and bad values are clear one-line errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from prpd_core.errors import PrpdError
+from prpd_core.rl.config import config_from_dict, load_config
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+
+
+@pytest.mark.parametrize("name", ["prpd_paper.yaml", "prpd_cpu.yaml", "smoke.yaml", "toy_smoke.yaml"])
+def test_shipped_configs_load(name: str) -> None:
+    cfg = load_config(CONFIGS / name)
+    assert cfg.schedule.resolutions() == sorted(cfg.schedule.resolutions(), reverse=True)
+
+
+def test_paper_parameters() -> None:
+    cfg = load_config(CONFIGS / "prpd_paper.yaml")
+    assert cfg.schedule.ladder == [70, 60, 50, 40, 30, 20, 10]
+    assert (cfg.env.num_envs, cfg.ppo.num_steps) == (128, 128)
+    assert (cfg.ppo.num_mini_batches, cfg.ppo.num_epochs) == (64, 8)
+    assert (cfg.transfer.alpha0, cfg.transfer.c3, cfg.transfer.c4) == (2.0, 0.5, 1.0)
+    assert cfg.schedule.final_target == 0.95 and cfg.ppo.gamma == 0.99
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"env": {"tsak": "toy"}}, "unknown key 'env.tsak'"),
+        ({"learning_rate": 1}, "unknown key 'learning_rate'"),
+        ({"env": {"task": "pendulum"}}, "env.task must be one of"),
+        ({"schedule": {"ladder": [10, 70]}}, "strictly decreasing"),
+        ({"schedule": {"middle_target": 1.5}}, "middle_target must be in"),
+        ({"ppo": {"num_epochs": "eight"}}, "ppo.num_epochs must be int"),
+        ({"ppo": {"num_epochs": 0}}, "ppo.num_epochs must be > 0"),
+        ({"transfer": {"alpha": "greedy"}}, "transfer.alpha"),
+        ({"transfer": {"alpha": 2.0}}, "transfer.alpha must be in"),
+        ({"policy": {"arch": "gru"}}, "policy.arch"),
+        ({"ppo": True}, "must be a mapping"),
+        ({"policy": {"arch": "lstm"}, "env": {"num_envs": 4}, "ppo": {"num_mini_batches": 8}}, "lstm"),
+    ],
+)
+def test_bad_configs_are_clear_errors(data: dict, message: str) -> None:
+    with pytest.raises(PrpdError, match=message.replace("[", r"\[").replace("(", r"\(")) as info:
+        config_from_dict(data)
+    assert "\n" not in str(info.value)
+
+
+def test_constant_alpha_and_fixed_mode() -> None:
+    cfg = config_from_dict({"transfer": {"alpha": 1}, "schedule": {"mode": "fixed", "ladder": [70, 30]}})
+    assert cfg.transfer.alpha == 1.0 and cfg.schedule.resolutions() == [30.0]
+    cfg = config_from_dict({"schedule": {"mode": "fixed", "fixed_resolution": 50}})
+    assert cfg.schedule.resolutions() == [50.0]
+
+
+def test_yaml_errors(tmp_path) -> None:
+    (tmp_path / "bad.yaml").write_text("env: [unclosed\n")
+    with pytest.raises(PrpdError, match="not valid YAML"):
+        load_config(tmp_path / "bad.yaml")
+    with pytest.raises(PrpdError, match="cannot read"):
+        load_config(tmp_path / "missing.yaml")

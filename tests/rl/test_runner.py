@@ -1,0 +1,178 @@
+"""The runner on the toy task: PRPD learns and shifts, resume after a kill, LSTM / Mix / fixed variants."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from prpd_core.errors import PrpdError
+from prpd_core.rl.checkpoint import load_checkpoint
+from prpd_core.rl.metrics import read_metrics
+from prpd_core.rl.policy_file import PolicyFileError, load_policy
+from prpd_core.rl.runner import Runner
+from prpd_core.toy import LAYOUT as TOY_LAYOUT
+from tests.rl.conftest import toy_config
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_prpd_on_toy_learns_and_shifts(tmp_path) -> None:
+    """Integration: PRPD on the heat rod, seed 0; success rises, >= 1 shift, a loadable policy file."""
+    cfg = toy_config(log={"eval_interval": 5, "eval_episodes": 32})
+    t0 = time.perf_counter()
+    result = Runner(cfg, tmp_path).train()
+    assert time.perf_counter() - t0 < 60
+    assert result.finished and result.stop_reason == "finished"
+    rows = read_metrics(tmp_path / "metrics.jsonl")
+    shifts = [r for r in rows if r["event"] == "shift"]
+    assert len(shifts) == 1 and shifts[0]["resolution"] == 40.0
+    assert rows[-1]["resolution"] == 20.0 and rows[-1]["success"] >= 0.8
+    assert rows[0]["success"] < 0.3  # it had to learn
+    after = [r for r in rows if r["stage"] == 1 and r["resolution"] == 20.0]
+    assert all(0.0 <= r["alpha"] <= 1.0 for r in after)
+    assert all(r["alpha"] == 0.0 for r in rows[: len(rows) - len(after)])  # no pi_prev at the first rung
+    for key in ("samples", "time_sim_s", "time_update_s", "kl_mixture", "q", "surrogate", "value", "wall_s"):
+        assert key in rows[-1]
+    assert any("eval_success_finest" in r for r in rows)
+    policy = load_policy(result.policy_path, expected_layout=TOY_LAYOUT)
+    assert policy.metadata["schedule"]["stage"] == 1 and policy.metadata["seed"] == 0
+    assert set(policy.metadata["final_success_per_resolution"]) == {"40.0", "20.0"}
+    assert policy.metadata["code_version"]
+    with pytest.raises(PolicyFileError, match="layout"):  # the ROS node's default: excavation layout
+        load_policy(result.policy_path)
+    info = json.loads((tmp_path / "run_info.json").read_text())
+    assert {"python", "torch", "git_commit"} <= set(info["starts"][0]["versions"])
+    assert (tmp_path / "config.yaml").exists()
+
+
+class KilledError(Exception):  # stands in for SIGKILL inside the process
+    pass
+
+
+def test_resume_restores_scheduler_state(tmp_path) -> None:
+    """An interruption after iteration 7 (checkpoint every 3) resumes at 6 with the saved scheduler."""
+    cfg = toy_config(schedule={"middle_target": 0.3, "max_iterations": 12}, log={"checkpoint_interval": 3})
+    runner = Runner(cfg, tmp_path)
+    original = runner._iterate
+
+    def dying(storage):
+        if runner.iteration == 7:
+            raise KilledError
+        return original(storage)
+
+    runner._iterate = dying
+    with pytest.raises(KilledError):
+        runner.train()
+    _, meta = load_checkpoint(tmp_path / "checkpoint.pt")
+    saved = meta["scheduler"]
+    before = read_metrics(tmp_path / "metrics.jsonl")
+    assert len(before) == 7
+    # checkpoints every 3 iterations and at every shift: the latest one is the one on disk
+    shifts = [r["iteration"] + 1 for r in before if r["event"] == "shift"]
+    assert meta["iteration"] == max([6, *shifts])
+    assert saved["stage"] == len(shifts)
+    resumed = Runner(cfg, tmp_path, resume=True)
+    assert resumed.iteration == meta["iteration"]
+    assert resumed.scheduler.state_dict() == saved
+    assert resumed.learner.prev is not None or saved["stage"] == 0
+    rows = read_metrics(tmp_path / "metrics.jsonl")
+    assert [r["iteration"] for r in rows] == list(range(meta["iteration"]))
+    result = resumed.train()
+    rows = read_metrics(tmp_path / "metrics.jsonl")
+    assert [r["iteration"] for r in rows] == list(range(result.iterations))
+    assert result.iterations > meta["iteration"]
+
+
+def test_resume_after_sigkill(tmp_path) -> None:
+    """A real SIGKILL of `prpd train` mid-run; `--resume` continues from the checkpoint."""
+    cfg_path = tmp_path / "toy.yaml"
+    cfg_path.write_text(
+        "env: {task: toy, num_envs: 16}\n"
+        "schedule: {ladder: [40, 20], middle_target: 0.99, final_target: 0.99, max_iterations: 400}\n"
+        "ppo: {num_steps: 32, num_epochs: 1, num_mini_batches: 2}\n"
+        "policy: {hidden: [16]}\ntransfer: {q_hidden: [16]}\n"
+        "log: {checkpoint_interval: 2, tensorboard: false, progress: false}\n")
+    out = tmp_path / "run"
+    script = ("import sys; from prpd_core.rl import cli; import argparse; p = argparse.ArgumentParser(); "
+              "s = p.add_subparsers(); cli.register(s); a = p.parse_args(sys.argv[1:]); a.func(a)")
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    argv = [sys.executable, "-c", script, "train", "--config", str(cfg_path), "--out", str(out)]
+    proc = subprocess.Popen(argv, env=env, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out / "metrics.jsonl").exists():
+        time.sleep(0.2)
+    while time.time() < deadline:
+        if (out / "metrics.jsonl").exists() and len(read_metrics(out / "metrics.jsonl")) >= 5:
+            break
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    _, meta = load_checkpoint(out / "checkpoint.pt")
+    done = len(read_metrics(out / "metrics.jsonl"))
+    assert done - meta["iteration"] <= 2  # lost at most checkpoint_interval iterations
+    from prpd_core.rl.config import load_config
+
+    resumed = Runner(load_config(cfg_path), out, resume=True)
+    assert resumed.scheduler.state_dict() == meta["scheduler"] and resumed.iteration == meta["iteration"]
+
+
+def test_resume_refuses_corrupt_checkpoint_and_other_config(tmp_path) -> None:
+    cfg = toy_config(schedule={"max_iterations": 2})
+    Runner(cfg, tmp_path).train()
+    with pytest.raises(PrpdError, match="config differs"):
+        Runner(toy_config(schedule={"max_iterations": 3}), tmp_path, resume=True)
+    raw = (tmp_path / "checkpoint.pt").read_bytes()
+    (tmp_path / "checkpoint.pt").write_bytes(raw[: len(raw) // 3])
+    with pytest.raises(PrpdError, match="corrupt"):
+        Runner(cfg, tmp_path, resume=True)
+    with pytest.raises(PrpdError, match="no checkpoint"):
+        Runner(cfg, tmp_path / "empty", resume=True)
+
+
+def test_lstm_variant_runs_and_round_trips(tmp_path) -> None:
+    cfg = toy_config(policy={"arch": "lstm", "lstm_size": 16, "hidden": [16]},
+                     schedule={"middle_target": 0.0, "max_iterations": 3})
+    result = Runner(cfg, tmp_path).train()
+    rows = read_metrics(tmp_path / "metrics.jsonl")
+    assert rows[0]["event"] == "shift" and rows[1]["alpha"] >= 0.0  # PRPD terms active with the LSTM
+    assert result.iterations == 3
+    pol = load_policy(result.policy_path, expected_layout=TOY_LAYOUT)
+    assert pol.recurrent and pol.act([0.1, 0.5, 0.2, 0.0]).shape == (1,)
+
+
+def test_lstm_sequence_matches_step_by_step() -> None:
+    from prpd_core.rl.networks import ActorCritic
+
+    torch.manual_seed(0)
+    ac = ActorCritic(3, 1, "lstm", (8,), lstm_size=5)
+    obs = torch.randn(6, 2, 3)
+    dones = torch.zeros(6, 2, dtype=torch.bool)
+    dones[2, 0] = dones[4, 1] = True
+    seq, _ = ac.features_seq(obs, ac.initial_hidden(2), dones)
+    h = ac.initial_hidden(2)
+    for t in range(6):
+        step, h = ac.features(obs[t], h)
+        assert torch.allclose(step, seq[t], atol=1e-6)
+        keep = (~dones[t]).float().view(1, -1, 1)
+        h = (h[0] * keep, h[1] * keep)
+
+
+def test_mix_fixed_and_constant_alpha_variants(tmp_path) -> None:
+    mix = Runner(toy_config(schedule={"mode": "mix", "max_iterations": 2}), tmp_path / "mix").train()
+    rows = read_metrics(tmp_path / "mix" / "metrics.jsonl")
+    assert {"success_res_40", "success_res_20"} <= set(rows[0]) and mix.iterations == 2
+    fixed = Runner(toy_config(schedule={"mode": "fixed", "max_iterations": 2}), tmp_path / "fixed").train()
+    assert read_metrics(tmp_path / "fixed" / "metrics.jsonl")[0]["resolution"] == 20.0
+    assert fixed.schedule["ladder"] == [20.0]
+    const = toy_config(schedule={"middle_target": 0.0, "max_iterations": 3}, transfer={"alpha": 0.25})
+    Runner(const, tmp_path / "const").train()
+    rows = read_metrics(tmp_path / "const" / "metrics.jsonl")
+    assert rows[0]["alpha"] == 0.0 and rows[1]["alpha"] == pytest.approx(0.25) and rows[1]["kl_mixture"] > 0

@@ -1,0 +1,49 @@
+"""Resolution scheduler transitions along arbitrary ladders."""
+
+from __future__ import annotations
+
+import pytest
+
+from prpd_core.rl.scheduler import ResolutionScheduler
+
+
+def test_paper_ladder_walks_with_middle_and_final_targets() -> None:
+    s = ResolutionScheduler([70, 60, 50, 40, 30, 20, 10], middle_target=0.8, final_target=0.95)
+    assert (s.resolution, s.target) == (70, 0.8)
+    assert s.observe(0.5, 100) == "stay"
+    assert s.observe(None, 100) == "stay"  # no finished episode: nothing to judge
+    assert s.observe(0.8, 100) == "shift"  # reaching the target is enough
+    assert s.resolution == 60
+    for _ in range(5):  # 60 -> 50 -> 40 -> 30 -> 20 -> 10
+        assert s.observe(0.9, 10) == "shift"
+    assert (s.resolution, s.is_final, s.target) == (10, True, 0.95)
+    assert s.observe(0.94, 10) == "stay"  # the middle target no longer suffices
+    assert s.observe(0.95, 10) == "done"
+    assert s.finished and s.observe(1.0, 10) == "done"
+    assert [h.resolution for h in s.history] == [70, 60, 50, 40, 30, 20, 10]
+    assert s.history[0].iterations == 3 and s.history[0].samples == 300
+    assert s.history[0].last_success == 0.8 and s.history[-1].reached_target
+
+
+def test_coarse_interval_ladder_and_single_rung() -> None:
+    s = ResolutionScheduler([70, 40, 10], 0.5, 0.95)
+    assert s.observe(0.6, 1) == "shift" and s.resolution == 40
+    assert s.observe(0.6, 1) == "shift" and s.resolution == 10
+    fixed = ResolutionScheduler([10], 0.5, 0.95)
+    assert fixed.is_final and fixed.target == 0.95
+    assert fixed.observe(0.6, 1) == "stay"
+    assert fixed.observe(0.96, 1) == "done"
+
+
+def test_state_round_trip() -> None:
+    s = ResolutionScheduler([70, 50, 30], 0.7, 0.9)
+    s.observe(0.75, 5)
+    s.observe(0.1, 5)
+    t = ResolutionScheduler.from_state_dict(s.state_dict())
+    assert t == s and t.state_dict() == s.state_dict()
+    assert t.observe(0.7, 5) == "shift" and t.resolution == 30
+
+
+def test_empty_ladder_is_refused() -> None:
+    with pytest.raises(ValueError):
+        ResolutionScheduler([], 0.5, 0.9)

@@ -1,0 +1,108 @@
+"""``prpd ros eval`` end to end as a user runs it: node processes over DDS, one bag per trial read back
+by an independent reader, the summary, partial trials on Ctrl-C, and ``prpd ros up``."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import yaml
+from rosbags.rosbag2 import Reader
+
+from prpd_core.ros.topics import CONTRACT_TOPICS, RIG_TOPICS
+
+CLI = [sys.executable, "-m", "prpd_core.ros.cli"]
+META_KEYS = ("policy_sha256", "resolution_mm", "dr_profile", "seed", "trial_index", "start_position", "outcome")
+
+
+def read_independently(bag):
+    """rosbags' Reader + the bag's metadata.yaml, nothing of ours."""
+    with Reader(bag) as reader:
+        topics = {c.topic for c in reader.connections}
+        n = sum(1 for _ in reader.messages())
+    custom = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["custom_data"]
+    return topics, n, custom
+
+
+def run_cli(args, timeout=240):
+    return subprocess.run(CLI + args, capture_output=True, text=True, timeout=timeout, env=os.environ.copy())
+
+
+@pytest.mark.parametrize("chain", ["processed", "hardware"])
+def test_eval_writes_one_bag_per_trial(tmp_path, chain):
+    bags = tmp_path / "bags"
+    trials = 4 if chain == "processed" else 2
+    r = run_cli(["eval", "--policy", "builtin:scoop", "--env", "toy", "--resolution", "50", "--trials",
+                 str(trials), "--bags", str(bags), "--chain", chain])
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "success" in r.stdout and str(bags / "trial_000") in r.stdout
+    dirs = sorted(bags.glob("trial_*"))
+    assert len(dirs) == trials
+    for i, d in enumerate(dirs):
+        topics, n, custom = read_independently(d)
+        expected = set(CONTRACT_TOPICS) - {"/prpd/estop"}  # nobody pressed the e-stop
+        if chain == "hardware":
+            expected |= {t for t in RIG_TOPICS if "camera" not in t}
+        assert expected <= topics, expected - topics
+        assert n > 5 * 128
+        for k in META_KEYS:
+            assert "prpd." + k in custom, k
+        assert custom["prpd.partial"] == "false"
+        assert custom["prpd.trial_index"] == str(i)
+        assert custom["prpd.outcome"] in ("success", "failure")
+        assert custom["prpd.chain"] == chain
+    summary = json.loads((bags / "summary.json").read_text())
+    assert summary["trials"] == trials and summary["completed"] == trials
+    assert (bags / "summary.csv").read_text().count("\n") == trials + 1
+
+
+def test_ctrl_c_keeps_the_partial_trial(tmp_path):
+    bags = tmp_path / "bags"
+    proc = subprocess.Popen(CLI + ["eval", "--policy", "builtin:scoop", "--env", "toy", "--trials", "3",
+                                   "--bags", str(bags), "--mode", "realtime"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    t_end = time.monotonic() + 60
+    while not (bags / "trial_000").exists() and time.monotonic() < t_end:
+        time.sleep(0.1)
+    time.sleep(2.0)  # mid-episode (realtime: 12.8 s per episode)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, out
+    topics, n, custom = read_independently(bags / "trial_000")
+    assert custom["prpd.partial"] == "true" and custom["prpd.outcome"] == "interrupted"
+    assert n > 10 and "/prpd/bucket_target" in topics
+    summary = json.loads((bags / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["results"][0]["partial"] is True
+    assert "partial" in out
+    # no node process left behind
+    time.sleep(0.5)
+    ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
+    assert str(bags) not in ps
+
+
+def test_bad_input_is_one_line_error(tmp_path):
+    r = run_cli(["eval", "--policy", str(tmp_path / "missing.npz"), "--bags", str(tmp_path / "b")], timeout=60)
+    assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and "does not exist" in r.stderr
+    r = run_cli(["eval", "--policy", "builtin:scoop", "--trials", "0", "--bags", str(tmp_path / "b")], timeout=60)
+    assert r.returncode == 2 and "--trials" in r.stderr
+
+
+def test_up_starts_and_stops_the_node_set(tmp_path):
+    params = tmp_path / "p.yaml"
+    params.write_text(yaml.safe_dump({"prpd_sim": {"ros__parameters": {"env": "toy", "mode": "realtime",
+                                                                       "auto_reset": True}},
+                                      "prpd_policy": {"ros__parameters": {"policy": "builtin:scoop",
+                                                                          "use_sim_time": True,
+                                                                          "enabled": True}}}))
+    proc = subprocess.Popen(CLI + ["up", "sim", "--params", str(params), "--run-dir", str(tmp_path / "run")],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    time.sleep(6.0)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
+    assert "stopped: sim rc=0, policy rc=0" in out
+    log = (tmp_path / "run" / "logs" / "sim.log").read_text()
+    assert "sim node up" in log

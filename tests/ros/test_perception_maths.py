@@ -1,0 +1,69 @@
+"""Rock detector and force detector on synthetic inputs with known answers (no ROS)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from prpd_core.errors import PrpdError
+from prpd_core.ros import geometry as g
+from prpd_core.ros.force_detector import ForceDetector
+from prpd_core.ros.rock_detector import RockDetector
+from prpd_core.ros.synthetic_camera import D435_640, render
+
+SLAB = (0.045, 0.03, 0.006)  # a flat rock: the visible top surface carries its pitch
+
+
+@pytest.mark.parametrize(
+    ("center", "pitch"),
+    [((0.05, -0.03, 0.012), 0.0), ((0.10, 0.08, 0.03), 0.4), ((-0.12, 0.05, 0.03), -0.5), ((0.0, 0.0, 0.04), 0.8)],
+)
+def test_rock_detector_known_answers(center, pitch):
+    rgb, depth = render(center, pitch, SLAB)
+    det = RockDetector().detect(rgb, depth, D435_640)
+    assert det is not None
+    assert abs(det.x - center[0]) < 3e-3 and abs(det.y - center[1]) < 3e-3
+    assert abs(det.pitch - pitch) < math.radians(2.0)
+
+
+def test_rock_detector_tilted_camera_and_depth_noise():
+    # camera 0.4 m to the side and 0.5 m up, looking at the tray centre
+    eye = np.array([0.0, -0.4, 0.5])
+    z = -eye / np.linalg.norm(eye)
+    x = np.array([1.0, 0.0, 0.0])
+    y = np.cross(z, x)
+    R = np.stack([x, y, z], axis=1)
+    cam = [*eye, *g.matrix_to_quat(R)]
+    rgb, depth = render((0.03, 0.02, 0.02), 0.3, SLAB, camera_in_tray=cam, depth_noise_mm=1.0)
+    det = RockDetector(camera_in_tray=cam).detect(rgb, depth, D435_640)
+    assert abs(det.x - 0.03) < 4e-3 and abs(det.y - 0.02) < 6e-3
+    assert abs(det.pitch - 0.3) < math.radians(4.0)
+
+
+def test_rock_detector_no_rock_and_bad_input():
+    rgb, depth = render((0.0, 0.0, -1.0), 0.0, SLAB)  # buried: nothing of the rock colour in view
+    assert RockDetector().detect(rgb, depth, D435_640) is None
+    with pytest.raises(PrpdError):
+        RockDetector().detect(rgb[:10], depth, D435_640)
+    with pytest.raises(PrpdError):
+        RockDetector(hsv_low=(0, 0))
+
+
+def test_red_hue_wraps():
+    rgb, depth = render((0.0, 0.0, 0.012), 0.0, SLAB, rock_rgb=(200, 20, 30))
+    det = RockDetector(hsv_low=(170, 120, 50), hsv_high=(10, 255, 255)).detect(rgb, depth, D435_640)
+    assert det is not None and abs(det.x) < 3e-3
+
+
+def test_force_hysteresis():
+    fd = ForceDetector(on_threshold=3.0, off_threshold=1.5)
+    seq = [0, 2.9, 3.1, 2.0, 1.6, 1.4, 2.9, 3.2, float("nan"), 0.0]
+    out = [fd.update(0, 0, f) for f in seq]
+    assert out == [False, False, True, True, True, False, False, True, True, False]
+    assert fd.rejected == 1
+    with pytest.raises(PrpdError):
+        ForceDetector(on_threshold=1.0, off_threshold=2.0)
+    with pytest.raises(PrpdError):
+        ForceDetector(axis="w")
+    neg = ForceDetector(sign=-1.0, tare=-1.0, axis="norm")
+    assert neg.force(3.0, 4.0, 0.0) == pytest.approx(-4.0)

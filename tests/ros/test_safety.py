@@ -1,0 +1,96 @@
+"""The policy node's safety filter without ROS: clamp, step limit, rejects, holds, e-stop."""
+
+import math
+
+import numpy as np
+
+from prpd_core.contract import ACTION_MAX, WORKSPACE
+from prpd_core.ros.safety import SafetyFilter
+
+LOW, HIGH = np.array(WORKSPACE.low), np.array(WORKSPACE.high)
+
+
+def fed(sf: SafetyFilter, t: float, bucket=(0.0, 0.0, 0.1, 0.0), rock=(0.05, 0.0, 0.0), flag=False):
+    sf.set_rock(t, "tray", *rock)
+    sf.set_flag(t, flag)
+    sf.set_bucket(t, "tray", np.array(bucket))
+
+
+def test_enable_needs_bucket_inside_workspace():
+    sf = SafetyFilter()
+    assert not sf.enable(True)[0]
+    sf.set_bucket(0.0, "tray", np.array([0.3, 0.0, 0.1, 0.0]))  # outside the box, within the margin
+    ok, msg = sf.enable(True)
+    assert not ok and "outside" in msg
+
+
+def test_fuzz_never_outside_workspace_nor_above_step_limit():
+    rng = np.random.default_rng(0)
+    sf = SafetyFilter()
+    fed(sf, 0.0)
+    assert sf.enable(True)[0]
+    prev = sf.target.copy()
+    bad_values = [math.nan, math.inf, -math.inf, 1e9, -1e9]
+    for k in range(3000):
+        t = k * 0.1
+        r = rng.random()
+        bucket = rng.uniform(LOW - 0.3, HIGH + 0.3)
+        rock = rng.uniform(-1, 1, 3)
+        if r < 0.1:
+            bucket[rng.integers(4)] = rng.choice(bad_values)
+        elif r < 0.2:
+            rock[rng.integers(3)] = rng.choice(bad_values)
+        frame = "tray" if rng.random() > 0.05 else "base_link"
+        sf.set_bucket(t, frame, bucket)
+        sf.set_rock(t - (1.0 if rng.random() < 0.1 else 0.0), "tray", *rock)
+        sf.set_flag(t, bool(rng.random() < 0.5))
+        action = rng.uniform(-5, 5, 4)
+        if rng.random() < 0.1:
+            action[rng.integers(4)] = rng.choice(bad_values)
+        d = sf.step(t, lambda obs, a=action: a)
+        if d.target is None:
+            continue
+        assert np.all(np.isfinite(d.target))
+        assert WORKSPACE.contains(d.target)
+        assert np.all(np.abs(d.target - prev) <= ACTION_MAX.astype(float) + 1e-9)
+        prev = d.target
+
+
+def test_rejects_and_holds():
+    sf = SafetyFilter()
+    fed(sf, 0.0)
+    sf.enable(True)
+    target0 = sf.target.copy()
+    assert sf.set_bucket(0.1, "tray", np.array([math.nan, 0, 0.1, 0])) is not None
+    assert sf.set_rock(0.1, "camera_link", 0.0, 0.0, 0.0) is not None
+    assert sf.set_rock(0.1, "tray", 0.9, 0.0, 0.0) is not None  # outside the tray
+    # inputs from t=0 are now 0.6 s old: hold (same target, a zero step)
+    d = sf.step(0.6, lambda obs: np.ones(4))
+    assert d.hold and "stale" in d.reason and np.array_equal(d.target, target0)
+    fed(sf, 0.7)
+    d = sf.step(0.7, lambda obs: np.full(4, np.nan))
+    assert d.hold and np.array_equal(d.target, target0)
+    d = sf.step(0.7, lambda obs: np.ones(4) * 10)
+    assert not d.hold and np.allclose(d.target - target0, ACTION_MAX)
+
+
+def test_policy_exception_holds_and_estop_disables():
+    sf = SafetyFilter()
+    fed(sf, 0.0)
+    sf.enable(True)
+
+    def boom(obs):
+        raise RuntimeError("bad net")
+
+    assert sf.step(0.0, boom).hold
+    sf.set_estop(True)
+    assert sf.step(0.0, lambda o: np.zeros(4)).target is None
+    sf.set_estop(False)
+    assert sf.step(0.0, lambda o: np.zeros(4)).target is None  # stays off until enabled again
+    assert sf.enable(True)[0]
+
+
+def test_observation_order_matches_contract():
+    sf = SafetyFilter()
+    fed(sf, 0.0, bucket=(0.01, 0.02, 0.03, 0.04), rock=(0.05, 0.06, 0.07), flag=True)
+    assert np.allclose(sf.observation(), [0.05, 0.06, 0.07, 1.0, 0.01, 0.02, 0.03, 0.04])

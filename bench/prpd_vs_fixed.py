@@ -59,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ladder", default=None, help="comma-separated ladder (toy default: 40,20,10)")
     parser.add_argument("--final-target", type=float, default=None,
                         help="default: toy 0.95, else the config's")
+    parser.add_argument("--middle-target", type=float, default=None,
+                        help="default: toy 0.95, else the config's")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--prpd-budget-s", type=float, default=0.0,
                         help="wall budget of the PRPD run (0: the config's)")
@@ -71,12 +73,16 @@ def main(argv: list[str] | None = None) -> int:
     cfg = load_config(args.config or DEFAULT_CONFIGS[args.task])
     ladder = [float(x) for x in args.ladder.split(",")] if args.ladder else (
         TOY_LADDER if args.task == "toy" and not args.config else cfg.schedule.ladder)
-    final = args.final_target if args.final_target is not None else (0.95 if args.task == "toy" else None)
-    schedule = dataclasses.replace(cfg.schedule, ladder=ladder,
-                                   final_target=final if final is not None else cfg.schedule.final_target)
+    toy_defaults = args.task == "toy" and not args.config  # the paper's targets: 0.95 at every rung
+    final = args.final_target if args.final_target is not None else (0.95 if toy_defaults else None)
+    middle = args.middle_target if args.middle_target is not None else (0.95 if toy_defaults else None)
+    schedule = dataclasses.replace(
+        cfg.schedule, ladder=ladder, final_target=final if final is not None else cfg.schedule.final_target,
+        middle_target=middle if middle is not None else cfg.schedule.middle_target)
     cfg = dataclasses.replace(cfg, seed=args.seed, schedule=schedule)
     out = Path(args.out or REPO / "runs" / f"bench_prpd_vs_fixed_{args.task}")
-    print(f"task {args.task}, ladder {ladder}, final target {cfg.schedule.final_target}, seed {args.seed}, "
+    print(f"task {args.task}, ladder {ladder}, middle target {cfg.schedule.middle_target}, "
+          f"final target {cfg.schedule.final_target}, seed {args.seed}, "
           f"{cfg.env.num_envs} envs x {cfg.ppo.num_steps} steps per iteration")
 
     prpd = _run(_variant(cfg, "prpd", args.prpd_budget_s or cfg.schedule.max_wall_s), out / "prpd")

@@ -1,21 +1,25 @@
-# Excavation smoke run: under five minutes on the CPU machine, shifts resolution at least once.
-# Tiny batch (8 envs, one 128-step episode each per iteration), the cheapest rungs (70 -> 60) and low
-# targets, so that the scheduler moves after a few iterations; max_wall_s bounds the run.
+# Excavation smoke run: under five minutes on the 2-core CPU machine, shifts resolution at least once.
+# It exercises the whole pipeline (simulator, rollouts, PPO + Q, the shift with a frozen previous
+# policy, alpha and the KL term, checkpoints, the policy file); it is too short to learn excavation.
+# Measured (Newton, CPU, shared machine): Δ70 ~220 ms per step for 32 envs (~28 s per iteration of
+# 32 x 128 samples), Δ60 ~330 ms per step. middle_target 0.0 moves to Δ60 after the first iteration
+# (a random policy scores 0 % at Δ70); max_wall_s 200 leaves room for start-up and one overshooting
+# iteration within the five minutes.
 seed: 0
 torch_threads: 1
 env:
   task: excavation
-  num_envs: 8
+  num_envs: 32
   dr_profile: paper
   backend: newton
   device: cpu
 schedule:
   mode: prpd
   ladder: [70, 60]
-  middle_target: 0.125     # one success among the iteration's 8 episodes moves to Δ60
+  middle_target: 0.0
   final_target: 0.25
   max_iterations: 20
-  max_wall_s: 240
+  max_wall_s: 200
 ppo:
   num_steps: 128
   num_epochs: 4

@@ -122,6 +122,9 @@ class ConcatVecEnv:
                                   for r in results]),
         }
         assert extras["success"].shape[0] == n
+        if any("final_observation" in r[3] for r in results):
+            extras["final_observation"] = torch.cat([r[3].get("final_observation", o) for r, o in
+                                                     zip(results, obs.split(self._splits), strict=True)])
         return obs, rewards, dones, extras
 
 

@@ -58,6 +58,13 @@ class Learner:
         return actions, dist.log_prob(actions).sum(-1), self.ac.value(feat), dist.loc, dist.scale, hidden
 
     @torch.no_grad()
+    def evaluate(self, obs: torch.Tensor, hidden: Hidden) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(V, mu, sigma) at ``obs`` from state ``hidden``, without advancing any state."""
+        feat, _ = self.ac.features(obs, hidden)
+        dist = self.ac.distribution(feat)
+        return self.ac.value(feat), dist.loc, dist.scale
+
+    @torch.no_grad()
     def evaluate_last(self, storage: RolloutStorage, obs: torch.Tensor, hidden: Hidden) -> torch.Tensor:
         """Record pi at the observation after the rollout (for the Q target); returns V of it."""
         feat, _ = self.ac.features(obs, hidden)

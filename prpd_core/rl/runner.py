@@ -220,6 +220,9 @@ class Runner:
             time_outs = extras.get("time_outs", torch.zeros_like(dones)).bool()
             storage.add(self.obs, actions, log_prob, values, mu, sigma, rewards.float(), dones, time_outs)
             reward_sum += float(rewards.float().mean())
+            if bool(dones.any()) and "final_observation" in extras:
+                final_obs = extras["final_observation"].float()
+                storage.add_final(dones, final_obs, *self.learner.evaluate(final_obs, next_hidden))
             if bool(dones.any()):
                 success = extras["success"].bool()
                 ended = dones if res_of_env is None else dones & (res_of_env == self.finest)

@@ -72,6 +72,11 @@ class RolloutStorage:
         self.dones = z(t, n, dtype=torch.bool)
         self.time_outs = z(t, n, dtype=torch.bool)
         self.advantages, self.returns = z(t, n), z(t, n)
+        # The true final observation of a finished episode, where the env reports it
+        # (extras["final_observation"]), with V and pi at it: used by the time-out bootstrap and the Q target.
+        self.has_final = z(t, n, dtype=torch.bool)
+        self.final_obs, self.final_values = z(t, n, num_obs), z(t, n)
+        self.final_mu, self.final_sigma = z(t, n, num_actions), z(t, n, num_actions)
         self.last_obs = z(n, num_obs)
         self.last_mu, self.last_sigma = z(n, num_actions), z(n, num_actions)
         self.prev_mu: torch.Tensor | None = None
@@ -89,35 +94,46 @@ class RolloutStorage:
         self.dones[t], self.time_outs[t] = dones, time_outs
         self.step += 1
 
+    def add_final(self, mask: torch.Tensor, obs: torch.Tensor, values: torch.Tensor, mu: torch.Tensor,
+                  sigma: torch.Tensor) -> None:
+        """Record, for the step just added, the final observations of the episodes in ``mask``."""
+        t = self.step - 1
+        self.has_final[t] = mask
+        self.final_obs[t], self.final_values[t] = obs, values
+        self.final_mu[t], self.final_sigma[t] = mu, sigma
+
     def clear(self) -> None:
         self.step = 0
+        self.has_final.zero_()
         self.prev_mu = self.prev_sigma = None
 
     def compute_returns(self, last_values: torch.Tensor, gamma: float, lam: float,
                         bootstrap_time_outs: bool) -> None:
         """Fill advantages and returns; time-outs bootstrap with V(s_t) when ``bootstrap_time_outs``.
 
-        Time-outs are not failures: r_t += gamma * V(s_t) stands in for the value of the lost final
-        observation (the environment has already reset it away), as rsl_rl does.
+        Time-outs are not failures: r_t += gamma * V(s_T), with s_T the episode's final observation
+        when the environment reported it, else V(s_t) as a stand-in (as rsl_rl does).
         """
         rewards = self.rewards
         if bootstrap_time_outs:
-            rewards = rewards + gamma * self.values * self.time_outs.float()
+            final_v = torch.where(self.has_final, self.final_values, self.values)
+            rewards = rewards + gamma * final_v * self.time_outs.float()
         self.advantages, self.returns = compute_gae(rewards, self.values, self.dones, last_values, gamma, lam)
 
     def _next(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         """(next_obs, next_mu, next_sigma, not_terminal) of each step for the Q target.
 
-        After a time-out the true next observation is gone; like the PPO bootstrap, the step's own
-        observation stands in for it. A non-time-out episode end is terminal.
+        After a time-out the next observation is the reported final one or, failing that, the step's
+        own observation (like the PPO bootstrap). A non-time-out episode end is terminal.
         """
         next_obs = torch.cat([self.obs[1:], self.last_obs[None]], 0)
         next_mu = torch.cat([self.mu[1:], self.last_mu[None]], 0)
         next_sigma = torch.cat([self.sigma[1:], self.last_sigma[None]], 0)
+        fin = self.has_final[..., None]
         to = self.time_outs[..., None]
-        next_obs = torch.where(to, self.obs, next_obs)
-        next_mu = torch.where(to, self.mu, next_mu)
-        next_sigma = torch.where(to, self.sigma, next_sigma)
+        next_obs = torch.where(to, torch.where(fin, self.final_obs, self.obs), next_obs)
+        next_mu = torch.where(to, torch.where(fin, self.final_mu, self.mu), next_mu)
+        next_sigma = torch.where(to, torch.where(fin, self.final_sigma, self.sigma), next_sigma)
         not_terminal = (~self.dones | self.time_outs).float()
         return next_obs, next_mu, next_sigma, not_terminal
 

@@ -38,10 +38,7 @@ class ForceDetector:
 
     def force(self, fx: float, fy: float, fz: float) -> float:
         """The signed, tared force the thresholds apply to."""
-        if self.axis == "norm":
-            f = math.sqrt(fx * fx + fy * fy + fz * fz)
-        else:
-            f = {"x": fx, "y": fy, "z": fz}[self.axis]
+        f = math.sqrt(fx * fx + fy * fy + fz * fz) if self.axis == "norm" else {"x": fx, "y": fy, "z": fz}[self.axis]
         return self.sign * f - self.tare
 
     def update(self, fx: float, fy: float, fz: float) -> bool:

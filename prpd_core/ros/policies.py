@@ -2,7 +2,8 @@
 
 ``load(spec)``: ``spec`` is a path to a policy file (``prpd_core.rl.policy_file.load_policy``), or
 ``builtin:zero``, ``builtin:constant:DX,DY,DZ,DP`` (a fixed action), ``builtin:scoop`` (a scripted
-approach-dip-lift, a sanity baseline). Every result has ``act(obs)``, ``reset()``, ``metadata``, ``sha256``.
+approach-dip-lift for the toy env), ``builtin:scripted`` (the simulator's scripted scoop, its oracle).
+Every result has ``act(obs)``, ``reset()``, ``metadata``, ``sha256``.
 """
 
 from __future__ import annotations
@@ -76,6 +77,22 @@ class ScoopPolicy(BuiltinPolicy):
         return np.clip(a, -1.0, 1.0).astype(np.float32)
 
 
+class ScriptedPolicy(BuiltinPolicy):
+    """The simulator's scripted scoop (prpd_core.sim.scripted, the task's oracle) for one environment."""
+
+    def __init__(self, spec: str) -> None:
+        super().__init__(spec)
+        from prpd_core.sim.scripted import ScriptedScoop
+
+        self.script = ScriptedScoop(1)
+
+    def reset(self) -> None:
+        self.script.reset()
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self.script.act(np.asarray(obs, dtype=np.float64)[None])[0].astype(np.float32)
+
+
 def load(spec: str):
     """A policy object for ``spec`` (see the module docstring); PrpdError for a bad spec or file."""
     if spec.startswith("builtin:"):
@@ -92,6 +109,8 @@ def load(spec: str):
             return ConstantPolicy(spec, np.array(vals))
         if kind == "scoop":
             return ScoopPolicy(spec)
+        if kind == "scripted":
+            return ScriptedPolicy(spec)
         raise PrpdError(
             f"unknown built-in policy '{spec}' (builtin:zero, builtin:constant:..., builtin:scoop)"
         )

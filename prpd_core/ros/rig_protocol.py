@@ -81,7 +81,7 @@ def run_rig_protocol(
     results: list[TrialResult] = []
     interrupted = False
     previous = signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
-    ros = _Ros(topics)
+    ros = _Ros(topics, rig=True)
     node = ros.node
     meta = {
         "rock": rock,

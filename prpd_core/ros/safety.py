@@ -5,9 +5,10 @@ Rules (docs/ros.md "Safety"):
   tray, bucket near the workspace); rejected inputs are never used and age like missing ones;
 - when any of the three inputs is missing or older than ``input_timeout`` the filter holds: it repeats
   the last target (a zero step) and says why;
-- a non-finite action is a hold; actions are clipped to [-1, 1], scaled by ACTION_MAX, integrated onto
-  the current target, clamped to the WORKSPACE box, and the step from the previous target is limited
-  to ACTION_MAX per call;
+- a non-finite action is a hold; actions are clipped to [-1, 1], scaled by ACTION_MAX, added to the
+  reference (the measured bucket pose, as the batched env does, or the previous target), clamped to the
+  WORKSPACE box, and the step from the reference is limited to ACTION_MAX; a target that cannot satisfy
+  both (the bucket is more than one step outside the box) is a hold;
 - the target starts at the measured bucket pose at enable time, which must itself be inside the box
   (else enabling is refused), so no published target is ever outside the box or a step above the limit;
 - e-stop disables the filter until it is released and enabled again.
@@ -39,6 +40,10 @@ class SafetyConfig:
     bucket_margin: float = 0.10
     """A measured bucket pose further than this outside the workspace box is rejected as implausible."""
     frame_id: str = "tray"
+    integrate_from: str = "measured"
+    """``measured``: each target is the measured bucket pose plus the scaled action, as in the batched env
+    (whose bucket target restarts from the bucket's pose after every step, so a held-back bucket does
+    not wind up); ``target``: the previous target plus the action (pure integration)."""
 
 
 @dataclass
@@ -152,13 +157,25 @@ class SafetyFilter:
             return Decision(self.target.copy(), f"holding: policy failed ({type(exc).__name__}: {exc})", True)
         if not np.all(np.isfinite(action)):
             return Decision(self.target.copy(), "holding: non-finite action", True, obs)
-        return Decision(self.apply(action), "ok", False, obs)
+        target = self.apply(action)
+        if target is None:
+            return Decision(self.target.copy(), "holding: bucket more than one step outside the workspace", True, obs)
+        return Decision(target, "ok", False, obs)
 
-    def apply(self, action: np.ndarray) -> np.ndarray:
-        """Integrate one action onto the target with the clamp and the step limit; returns the target."""
-        prev = self.target
+    def reference(self) -> np.ndarray:
+        """What the action is added to: the measured bucket pose or the previous target."""
+        if self.cfg.integrate_from == "measured" and BUCKET in self.values:
+            return self.values[BUCKET]
+        return self.target
+
+    def apply(self, action: np.ndarray) -> np.ndarray | None:
+        """One action onto the reference with the clamp and the step limit; the new target, or None when
+        no target is both inside the box and within one step of the reference."""
+        ref = self.reference()
+        amax = self.cfg.action_max
         a = np.clip(action, -1.0, 1.0)
-        new = np.clip(prev + a * self.cfg.action_max, self._low, self._high)
-        new = prev + np.clip(new - prev, -self.cfg.action_max, self.cfg.action_max)
+        new = np.clip(ref + a * amax, self._low, self._high)
+        if np.any(np.abs(new - ref) > amax + 1e-12):
+            return None
         self.target = new
         return new.copy()

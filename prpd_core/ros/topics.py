@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+EVENT_QOS = QoSProfile(
+    depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+"""/prpd/episode: reliable and latched (the last 50 events reach a late subscriber)."""
+
 TOPICS: dict[str, str] = {
     "clock": "/clock",
     "rock_pose": "/prpd/rock_pose",

@@ -35,7 +35,7 @@ from prpd_core.contract import AGENT_DT, EPISODE_STEPS
 from prpd_core.errors import PrpdError
 from prpd_core.ros import launcher, policies
 from prpd_core.ros.bag_recorder import BagRecorder
-from prpd_core.ros.topics import CONTRACT_TOPICS, RIG_TOPICS, TOPICS
+from prpd_core.ros.topics import CONTRACT_TOPICS, EVENT_QOS, RIG_TOPICS, TOPICS
 
 MSG_CLASSES = {
     "rosgraph_msgs/msg/Clock": Clock,
@@ -75,12 +75,13 @@ class RunnerNode(Node):
     """The runner's own node: service clients, the episode listener and the bag recorder's raw
     subscriptions (one bag open at a time)."""
 
-    def __init__(self, topics: dict[str, str], context=None) -> None:
+    def __init__(self, topics: dict[str, str], context=None, rig: bool = False) -> None:
         super().__init__("prpd_trial_runner", context=context)
         self.reset_client = self.create_client(Trigger, TOPICS["reset"])
         self.enable_client = self.create_client(SetBool, TOPICS["enable"])
-        self.pub_episode = self.create_publisher(String, TOPICS["episode"], QoSProfile(depth=50))
-        self.pub_target = self.create_publisher(PoseStamped, TOPICS["bucket_target"], 10)
+        if rig:  # on the rig the runner announces episodes and homes the bucket itself
+            self.pub_episode = self.create_publisher(String, TOPICS["episode"], EVENT_QOS)
+            self.pub_target = self.create_publisher(PoseStamped, TOPICS["bucket_target"], 10)
         self.events: list[dict] = []
         self.cond = threading.Condition()
         self.recorder: BagRecorder | None = None
@@ -90,7 +91,7 @@ class RunnerNode(Node):
         for topic, msgtype in topics.items():
             qos = qos_profile_sensor_data if topic in RIG_TOPICS and "camera" in topic else reliable
             self.create_subscription(MSG_CLASSES[msgtype], topic, self._raw_cb(topic, msgtype), qos, raw=True)
-        self.create_subscription(String, TOPICS["episode"], self.on_event, QoSProfile(depth=50))
+        self.create_subscription(String, TOPICS["episode"], self.on_event, EVENT_QOS)
         self.create_subscription(PoseStamped, TOPICS["bucket_pose"], self._keep("bucket_pose"), reliable)
         self.create_subscription(PoseStamped, TOPICS["rock_pose"], self._keep("rock_pose"), reliable)
         self.create_subscription(Bool, TOPICS["rock_in_bucket"], self._keep("rock_in_bucket"), reliable)
@@ -146,6 +147,17 @@ class RunnerNode(Node):
                 raise TrialAbortError(f"service {client.srv_name} not available")
             time.sleep(0.1)
 
+    def wait_matched(self, topics: list[str], timeout: float, alive: Callable[[], None]) -> None:
+        """Until every topic has a publisher (discovery done), plus a moment for the reverse match."""
+        t_end = time.monotonic() + timeout
+        while not all(self.count_publishers(t) > 0 for t in topics):
+            alive()
+            if time.monotonic() > t_end:
+                missing = [t for t in topics if self.count_publishers(t) == 0]
+                raise TrialAbortError(f"no publisher on {', '.join(missing)}")
+            time.sleep(0.1)
+        time.sleep(0.5)
+
     def call(self, client, request, timeout: float, alive: Callable[[], None]):
         t_end = time.monotonic() + timeout
         self.wait_service(client, timeout, alive)
@@ -162,10 +174,10 @@ class RunnerNode(Node):
 class _Ros:
     """rclpy context + executor thread for the runner node, shut down in ``close()``."""
 
-    def __init__(self, topics: dict[str, str]) -> None:
+    def __init__(self, topics: dict[str, str], rig: bool = False) -> None:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.node = RunnerNode(topics, context=self.context)
+        self.node = RunnerNode(topics, context=self.context, rig=rig)
         self.executor = MultiThreadedExecutor(num_threads=2, context=self.context)
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -233,6 +245,7 @@ def run_eval(
         "bucket_state": dict(common),
     }
     kind = "sim" if chain == "processed" else "sim-hardware"
+    wait_topics = [TOPICS[k] for k in ("episode", "rock_pose", "bucket_pose", "rock_in_bucket", "bucket_target")]
     specs = launcher.node_set(kind, overrides)
     params_file = launcher.write_params(specs, bags / "params.yaml", launcher.load_params_file(params))
     topics = dict(CONTRACT_TOPICS)
@@ -275,12 +288,12 @@ def run_eval(
         try:
             node.wait_service(node.reset_client, startup_timeout, alive)
             node.wait_service(node.enable_client, 60.0, alive)
+            node.wait_matched(wait_topics, 60.0, alive)
         except TrialAbortError as exc:
             raise PrpdError(f"the node set did not come up: {exc}\n{_tails(group)}") from None
         node.call(node.enable_client, SetBool.Request(data=False), 60.0, alive)
         for i in range(trials):
-            res = _sim_trial(node, i, bags, base_meta, timeout, alive, log)
-            results.append(res)
+            res = _sim_trial(node, i, bags, base_meta, timeout, alive, log, results)
             if res.outcome.startswith("node crash"):
                 log(_tails(group))
                 break
@@ -292,9 +305,7 @@ def run_eval(
             rec = ros.node.recorder
             if rec is not None and not rec.closed:  # interrupted mid-trial
                 rec.close(outcome="interrupted", partial=True)
-                results.append(
-                    TrialResult(len(results), -1, None, "interrupted", True, 0, 0.0, str(rec.path))
-                )
+                results.append(TrialResult(len(results), -1, None, "interrupted", True, 0, 0.0, str(rec.path)))
             ros.close()
         group.stop()
         signal.signal(signal.SIGTERM, previous)
@@ -306,60 +317,57 @@ def run_eval(
 
 
 def _sim_trial(
-    node: RunnerNode, i: int, bags: Path, base_meta: dict, timeout: float, alive, log
+    node: RunnerNode, i: int, bags: Path, base_meta: dict, timeout: float, alive, log, results: list
 ) -> TrialResult:
+    """One trial; its result is appended to ``results`` even when it is interrupted (then re-raised)."""
     path = bags / f"trial_{i:03d}"
     t0 = time.monotonic()
     rec = BagRecorder(path, {**base_meta, "trial_index": i, "start_position": "simulator (seeded)"})
     node.set_recorder(rec)
     episode, steps, success = -1, 0, None
+    outcome, partial = "interrupted", True
     try:
-        try:
-            node.call(node.enable_client, SetBool.Request(data=False), 30.0, alive)
-            resp = node.call(node.reset_client, Trigger.Request(), 120.0, alive)
-            if not resp.success:
-                raise TrialAbortError(f"reset refused: {resp.message}")
-            episode = int(resp.message.split()[1])
-            start = node.wait_event(
-                lambda e: e.get("event") == "start" and e.get("episode") == episode, 30.0, alive
-            )
+        node.call(node.enable_client, SetBool.Request(data=False), 30.0, alive)
+        resp = node.call(node.reset_client, Trigger.Request(), 120.0, alive)
+        if not resp.success:
+            raise TrialAbortError(f"reset refused: {resp.message}")
+        episode = int(resp.message.split()[1])
+        try:  # the start event only adds the ground truth to the metadata: don't insist on it
+            start = node.wait_event(lambda e: e.get("event") == "start" and e.get("episode") == episode, 5.0, alive)
             rec.update_metadata({"episode": episode, "truth_at_start": start.get("truth", {})})
-            resp = node.call(node.enable_client, SetBool.Request(data=True), 30.0, alive)
-            if not resp.success:
-                raise TrialAbortError(f"enable refused: {resp.message}")
-            end = node.wait_event(
-                lambda e: e.get("event") == "end" and e.get("episode") == episode, timeout, alive
-            )
-            success, steps = bool(end["success"]), int(end["steps"])
-            node.call(node.enable_client, SetBool.Request(data=False), 30.0, alive)
-            time.sleep(0.1)  # let the last messages reach the recorder
-            outcome, partial = ("success" if success else "failure"), False
-        except TrialAbortError as exc:
-            outcome, partial = str(exc), True
+        except TrialAbortError:
+            rec.update_metadata({"episode": episode})
+        resp = node.call(node.enable_client, SetBool.Request(data=True), 30.0, alive)
+        if not resp.success:
+            raise TrialAbortError(f"enable refused: {resp.message}")
+        end = node.wait_event(lambda e: e.get("event") == "end" and e.get("episode") == episode, timeout, alive)
+        success, steps = bool(end["success"]), int(end["steps"])
+        node.call(node.enable_client, SetBool.Request(data=False), 30.0, alive)
+        time.sleep(0.1)  # let the last messages reach the recorder
+        outcome, partial = ("success" if success else "failure"), False
+    except TrialAbortError as exc:
+        outcome = str(exc)
     finally:
         node.set_recorder(None)
-        if not rec.closed:
-            rec.close(
-                outcome=locals().get("outcome", "interrupted"),
-                partial=locals().get("partial", True),
-                extra={"success": success, "steps": steps, "wall_s": round(time.monotonic() - t0, 3)},
-            )
-    res = TrialResult(
-        i,
-        episode,
-        success,
-        outcome,
-        partial,
-        steps,
-        round(time.monotonic() - t0, 2),
-        str(path),
-        "simulator (seeded)",
-        base_meta["policy_sha256"],
-    )
-    log(
-        f"trial {i}: episode {episode} {outcome}{' (partial)' if partial else ''} after {steps} steps, "
-        f"{res.wall_s:.1f} s, bag {path}"
-    )
+        wall = round(time.monotonic() - t0, 2)
+        rec.close(outcome=outcome, partial=partial, extra={"success": success, "steps": steps, "wall_s": wall})
+        res = TrialResult(
+            i,
+            episode,
+            success,
+            outcome,
+            partial,
+            steps,
+            wall,
+            str(path),
+            "simulator (seeded)",
+            base_meta["policy_sha256"],
+        )
+        results.append(res)
+        log(
+            f"trial {i}: episode {episode} {outcome}{' (partial)' if partial else ''} after {steps} steps, "
+            f"{wall:.1f} s, bag {path}"
+        )
     return res
 
 

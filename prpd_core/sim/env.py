@@ -6,7 +6,6 @@ environments that finish are reset automatically (see docs/contract.md, "Batched
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -49,7 +48,7 @@ class EnvConfig:
 
 def check_device(device: str) -> str:
     """Return ``device`` if Warp and torch both know it ('cpu', 'cuda', 'cuda:N'), else raise."""
-    import warp as wp  # noqa: PLC0415
+    import warp as wp
 
     try:
         wp.get_device(device)
@@ -62,10 +61,10 @@ def check_device(device: str) -> str:
 def make_backend(name: str, device: str, resolution_mm: float):
     """The physics backend called ``name`` with its settings for Δ."""
     if name == "newton":
-        from prpd_core.sim.newton_backend import NewtonBackend, settings_for  # noqa: PLC0415
+        from prpd_core.sim.newton_backend import NewtonBackend, settings_for
 
         return NewtonBackend(device=device, settings=settings_for(resolution_mm))
-    from prpd_core.sim.pybullet_backend import PybulletBackend  # noqa: PLC0415
+    from prpd_core.sim.pybullet_backend import PybulletBackend
 
     return PybulletBackend(resolution_mm=resolution_mm)
 
@@ -176,13 +175,3 @@ class ExcavationVecEnv:
             "backend_settings": asdict(self.backend.settings) if hasattr(self.backend, "settings") else {},
         }
 
-
-def wilson_interval(successes: int, trials: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a success rate."""
-    if trials == 0:
-        return (0.0, 1.0)
-    p = successes / trials
-    denom = 1 + z * z / trials
-    centre = (p + z * z / (2 * trials)) / denom
-    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))

@@ -17,6 +17,10 @@ from prpd_core.sim.scene import BucketGeometry, Scene
 
 WORLD_SPACING = 1.0
 """Distance between neighbouring worlds [m] (far beyond any particle or bucket reach)."""
+BUCKET_LOAD_LIMIT = 30.0
+"""Contact load [N] per axis above which the arm's torque limit holds the bucket back (x DR torque weight)."""
+RIGID_GAP = 0.01
+"""Speculative contact distance [m]; Newton's 0.1 m default makes hundreds of idle contacts per rock."""
 GROUP_STATIC, GROUP_BUCKET, GROUP_ROCK = 1, 2, -1  # rock (-1) meets both; bucket (2) meets the rock only
 
 
@@ -35,25 +39,57 @@ class SolverSettings:
 
 
 @wp.kernel
+def _bucket_load(
+    contact_count: wp.array[wp.int32],
+    shape0: wp.array[wp.int32],
+    shape1: wp.array[wp.int32],
+    contact_f: wp.array[wp.spatial_vector],
+    shape_body: wp.array[wp.int32],
+    body_env: wp.array[wp.int32],
+    body_is_bucket: wp.array[wp.int32],
+    load: wp.array[wp.vec3],
+):
+    """Sum the rock's contact forces on each bucket (world frame) into ``load[env]``."""
+    c = wp.tid()
+    if c >= contact_count[0]:
+        return
+    b0 = shape_body[shape0[c]]
+    b1 = shape_body[shape1[c]]
+    if b0 < 0 or b1 < 0 or body_env[b0] != body_env[b1] or body_is_bucket[b0] == body_is_bucket[b1]:
+        return
+    f = wp.spatial_top(contact_f[c])  # force on shape0's body
+    if body_is_bucket[b1] != 0:
+        f = -f
+    wp.atomic_add(load, body_env[b0], f)
+
+
+@wp.kernel
 def _drive_bucket(
     body_q: wp.array[wp.transform],
     body_qd: wp.array[wp.spatial_vector],
     bucket_body: wp.array[wp.int32],
     origin: wp.array[wp.vec3],
-    start: wp.array[wp.vec4],
-    target: wp.array[wp.vec4],
-    fraction: float,
-    inv_duration: float,
+    pose: wp.array[wp.vec4],
+    increment: wp.array[wp.vec4],
+    load: wp.array[wp.vec3],
+    load_limit: wp.array[wp.vec3],
+    dt: float,
 ):
+    """Advance each kinematic bucket by one substep's increment, holding back every axis along which
+    the rock's load exceeds the limit and opposes the motion (the arm's torque limit)."""
     env = wp.tid()
-    s = start[env]
-    g = target[env]
-    p = s + (g - s) * fraction
+    inc = increment[env]
+    f = load[env]
+    lim = load_limit[env]
+    for i in range(3):
+        if f[i] * inc[i] < 0.0 and wp.abs(f[i]) > lim[i]:
+            inc[i] = 0.0
+    p = pose[env] + inc
+    pose[env] = p
     b = bucket_body[env]
     q = wp.quat_from_axis_angle(wp.vec3(0.0, 1.0, 0.0), p[3])
     body_q[b] = wp.transform(origin[env] + wp.vec3(p[0], p[1], p[2]), q)
-    v = (g - s) * inv_duration
-    body_qd[b] = wp.spatial_vector(wp.vec3(v[0], v[1], v[2]), wp.vec3(0.0, v[3], 0.0))
+    body_qd[b] = wp.spatial_vector(wp.vec3(inc[0], inc[1], inc[2]) / dt, wp.vec3(0.0, inc[3], 0.0) / dt)
 
 
 @wp.kernel
@@ -102,12 +138,13 @@ def _wake_rock_contacts(
 
 
 def settings_for(resolution_mm: float) -> SolverSettings:
-    """Solver settings used at resolution Δ: the relaxation falls as more grains support the rock."""
-    if resolution_mm >= 40:
-        return SolverSettings(soft_contact_relaxation=0.9)
-    if resolution_mm >= 25:
-        return SolverSettings(soft_contact_relaxation=0.2)
-    return SolverSettings(soft_contact_relaxation=0.1)
+    """Solver settings at resolution Δ.
+
+    XPBD sums the particle-contact corrections on a body (Jacobi). On sleeping (infinite-mass) grains the
+    rock would get the full correction once per grain under it, about (50 mm / Δ)² grains, and explode;
+    scaling the relaxation by (Δ / 50 mm)² keeps the summed correction near half the penetration.
+    """
+    return SolverSettings(soft_contact_relaxation=float(min(0.9, 0.5 * (resolution_mm / 50.0) ** 2)))
 
 
 class NewtonBackend:
@@ -117,7 +154,7 @@ class NewtonBackend:
 
     def __init__(self, device: str = "cpu", settings: SolverSettings | None = None,
                  bucket: BucketGeometry | None = None):
-        import newton  # noqa: PLC0415  (heavy import, only when this backend is used)
+        import newton
 
         self._newton = newton
         self.device = device
@@ -130,6 +167,7 @@ class NewtonBackend:
         """(Re)build the model with one world per scene and reset its state."""
         newton = self._newton
         builder = newton.ModelBuilder()
+        builder.rigid_gap = RIGID_GAP
         particle_world, rock_bodies, bucket_bodies, origins = [], [], [], []
         for env, scene in enumerate(scenes):
             origin = self._origin(env)
@@ -165,9 +203,21 @@ class NewtonBackend:
         self.control = model.control()
         self.pipeline = newton.CollisionPipeline(model)
         self.contacts = self.pipeline.contacts()
+        self.observables = self.solver.observables({self.solver.ObservableKind.CONTACT_F}, contacts=self.contacts)
+        body_env = np.full(model.body_count, -1, dtype=np.int32)
+        body_env[self.rock_bodies] = np.arange(self.num_envs)
+        body_env[self.bucket_bodies] = np.arange(self.num_envs)
+        is_bucket = np.zeros(model.body_count, dtype=np.int32)
+        is_bucket[self.bucket_bodies] = 1
+        limits = np.array([BUCKET_LOAD_LIMIT * s.torque_weight for s in scenes], dtype=np.float32)
         with wp.ScopedDevice(self.device):
             self._bucket_body_wp = wp.array(self.bucket_bodies.astype(np.int32), dtype=wp.int32)
             self._origin_wp = wp.array(self.origins.astype(np.float32), dtype=wp.vec3)
+            self._body_env = wp.array(body_env, dtype=wp.int32)
+            self._body_is_bucket = wp.array(is_bucket, dtype=wp.int32)
+            self._load = wp.zeros(self.num_envs, dtype=wp.vec3)
+            self._load_limit = wp.array(limits, dtype=wp.vec3)
+            self._pose = wp.zeros(self.num_envs, dtype=wp.vec4)
             # The soil starts asleep: the scene generator stacks it at rest.
             self._calm = wp.full(max(model.particle_count, 1), self.settings.sleep_steps, dtype=wp.int32)
             if model.particle_count and self.settings.sleep_steps > 0:
@@ -179,7 +229,8 @@ class NewtonBackend:
         for state in (self.state_0, self.state_1):
             state.body_f.assign(force)
         self.bucket_pose = np.array([s.bucket_start for s in scenes], dtype=np.float32)
-        self._set_bucket(self.bucket_pose, self.bucket_pose, 1.0, 1.0)
+        self._pose.assign(self.bucket_pose)
+        self._drive(np.zeros_like(self.bucket_pose), 1.0)
 
     def _origin(self, env: int) -> np.ndarray:
         side = 8
@@ -219,39 +270,45 @@ class NewtonBackend:
         )
         x, y, z, pitch = scene.bucket_start
         q = wp.quat_from_axis_angle(wp.vec3(0.0, 1.0, 0.0), float(pitch))
-        body = builder.add_body(xform=wp.transform(wp.vec3(*(origin + [x, y, z])), q), is_kinematic=True)
+        body = builder.add_body(xform=wp.transform(wp.vec3(*(origin + np.array([x, y, z]))), q), is_kinematic=True)
         for centre, (hx, hy, hz) in self.bucket.boxes():
             builder.add_shape_box(body, xform=wp.transform(wp.vec3(*centre), wp.quat_identity()),
                                   hx=float(hx), hy=float(hy), hz=float(hz), cfg=cfg)
         return body
 
     # ---------------------------------------------------------------- step
-    def _set_bucket(self, start: np.ndarray, target: np.ndarray, fraction: float, duration: float) -> None:
-        """Pose the kinematic buckets at ``fraction`` of the way from ``start`` to ``target`` (N, 4)."""
+    def _drive(self, increment: np.ndarray | wp.array, dt: float) -> None:
         with wp.ScopedDevice(self.device):
+            inc = increment if isinstance(increment, wp.array) else wp.array(increment, dtype=wp.vec4)
             wp.launch(_drive_bucket, dim=self.num_envs,
                       inputs=[self.state_0.body_q, self.state_0.body_qd, self._bucket_body_wp, self._origin_wp,
-                              wp.array(start.astype(np.float32), dtype=wp.vec4),
-                              wp.array(target.astype(np.float32), dtype=wp.vec4),
-                              float(fraction), 1.0 / duration])
+                              self._pose, inc, self._load, self._load_limit, dt])
 
     def step(self, bucket_target: np.ndarray, duration: float) -> None:
         """Advance every world by ``duration`` seconds, moving the bucket linearly to ``bucket_target``.
 
         ``bucket_target`` is (N, 4) [x, y, z, pitch] in each world's tray frame. The kinematic bucket's
-        pose and velocity are written before every substep (the solver does not move kinematic bodies).
+        pose and velocity are written before every substep (the solver does not move kinematic bodies);
+        an axis whose rock load exceeds the limit is held back, so ``bucket_pose`` can lag the target.
         """
         cfg = self.settings
         dt = duration / cfg.substeps
-        start, target = self.bucket_pose, np.asarray(bucket_target, dtype=np.float32)
         model, contacts = self.model, self.contacts
-        for k in range(cfg.substeps):
-            self._set_bucket(start, target, k / cfg.substeps, duration)
-            self.pipeline.collide(self.state_0, contacts)
-            self.solver.step(self.state_0, self.state_1, self.control, contacts, dt)
-            self.state_0, self.state_1 = self.state_1, self.state_0
-            if model.particle_count and cfg.sleep_steps > 0:
-                with wp.ScopedDevice(self.device):
+        increment = (np.asarray(bucket_target, dtype=np.float32) - self.bucket_pose) / cfg.substeps
+        with wp.ScopedDevice(self.device):
+            inc = wp.array(increment, dtype=wp.vec4)
+            for _ in range(cfg.substeps):
+                self._drive(inc, dt)
+                self.pipeline.collide(self.state_0, contacts)
+                self.solver.step(self.state_0, self.state_1, self.control, contacts, dt,
+                                 observables=self.observables)
+                self.state_0, self.state_1 = self.state_1, self.state_0
+                self._load.zero_()
+                wp.launch(_bucket_load, dim=contacts.rigid_contact_max,
+                          inputs=[contacts.rigid_contact_count, contacts.rigid_contact_shape0,
+                                  contacts.rigid_contact_shape1, self.observables.contact_f, model.shape_body,
+                                  self._body_env, self._body_is_bucket, self._load])
+                if model.particle_count and cfg.sleep_steps > 0:
                     self._awake.zero_()
                     wp.launch(_wake_rock_contacts, dim=contacts.soft_contact_max,
                               inputs=[contacts.soft_contact_count, contacts.soft_contact_particle,
@@ -260,8 +317,13 @@ class NewtonBackend:
                     wp.launch(_sleep_particles, dim=model.particle_count,
                               inputs=[self.state_0.particle_qd, model.particle_mass, model.particle_inv_mass,
                                       self._calm, self._awake, cfg.sleep_speed, cfg.sleep_steps])
-        self._set_bucket(start, target, 1.0, duration)
-        self.bucket_pose = target.copy()
+            # Leave the bucket at its final pose with zero velocity between agent steps.
+            self._drive(np.zeros((self.num_envs, 4), dtype=np.float32), dt)
+        self.bucket_pose = self._pose.numpy().copy()
+
+    def bucket_load(self) -> np.ndarray:
+        """The rock's contact force on each bucket in the last substep (N, 3) [N], world axes."""
+        return self._load.numpy().copy()
 
     # ---------------------------------------------------------------- read
     def rock_pose(self) -> tuple[np.ndarray, np.ndarray]:

@@ -158,6 +158,7 @@ class HeatRodVecEnv:
             success = error < self.cfg.tolerance
             extras["success"] = success
             extras["episode"] = {"final_error": float(error.mean()), "success": float(success.float().mean())}
+            extras["final_observation"] = self._observe()
             obs = self.reset()
         else:
             extras["success"] = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)

@@ -45,10 +45,14 @@ class PolicyNode(Node):
                 "action_max": ([float(v) for v in ACTION_MAX], "per-step maxima [m, m, m, rad]"),
                 "rock_limit": (0.5, "|rock x|, |rock y| above this [m] are rejected as outside the tray"),
                 "enabled": (False, "start enabled (otherwise wait for /prpd/enable)"),
+                "executor": ("single", "single (SingleThreadedExecutor) or events (EventsExecutor, lower latency)"),
+                "integrate_from": ("measured", "measured (bucket pose + action, as the batched env) or target"),
             },
         )
         if p["trigger"] not in ("timer", "on_input"):
             raise PrpdError(f"trigger '{p['trigger']}' is not timer or on_input")
+        if p["integrate_from"] not in ("measured", "target"):
+            raise PrpdError(f"integrate_from '{p['integrate_from']}' is not measured or target")
         if not p["policy"]:
             raise PrpdError("parameter 'policy' is empty: give a policy file or builtin:...")
         self.p = p
@@ -58,7 +62,10 @@ class PolicyNode(Node):
             raise PrpdError(f"action_max must be 4 positive numbers, got {list(p['action_max'])}")
         self.safety = SafetyFilter(
             SafetyConfig(
-                action_max=amax, input_timeout=float(p["input_timeout"]), rock_limit=float(p["rock_limit"])
+                action_max=amax,
+                input_timeout=float(p["input_timeout"]),
+                rock_limit=float(p["rock_limit"]),
+                integrate_from=p["integrate_from"],
             )
         )
         self.on_input = p["trigger"] == "on_input"

@@ -27,7 +27,7 @@ from prpd_core.ros import msgs
 from prpd_core.ros.kinematics import DEFAULT_TOOL_OFFSET, DEFAULT_TRAY_IN_BASE, JOINT_NAMES, BucketKinematics
 from prpd_core.ros.node_utils import declare, run
 from prpd_core.ros.sim_session import SimSession, make_env
-from prpd_core.ros.topics import TOPICS
+from prpd_core.ros.topics import EVENT_QOS, TOPICS
 
 GRAVITY = 9.81
 
@@ -85,7 +85,7 @@ class SimNode(Node):
         self.pub_rock = self.create_publisher(PoseStamped, TOPICS["rock_pose"], reliable)
         self.pub_flag = self.create_publisher(Bool, TOPICS["rock_in_bucket"], reliable)
         self.pub_bucket = self.create_publisher(PoseStamped, TOPICS["bucket_pose"], reliable)
-        self.pub_episode = self.create_publisher(String, TOPICS["episode"], QoSProfile(depth=50))
+        self.pub_episode = self.create_publisher(String, TOPICS["episode"], EVENT_QOS)
         if self.hardware:
             self.pub_joints = self.create_publisher(JointState, TOPICS["joint_states"], reliable)
             self.pub_wrench = self.create_publisher(WrenchStamped, TOPICS["wrench"], reliable)

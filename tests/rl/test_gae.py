@@ -40,3 +40,10 @@ def test_time_out_bootstraps_with_own_value() -> None:
     assert st.returns.flatten().tolist() == pytest.approx([2.0, 2.0])
     st.compute_returns(torch.tensor([0.0]), gamma=0.5, lam=1.0, bootstrap_time_outs=False)
     assert st.returns.flatten().tolist() == pytest.approx([1.5, 1.0])
+    # with the env's reported final observation, its value is used: r = 1 + 0.5 * 6 = 4; 1 + 0.5 * 4 = 3
+    st.add_final(torch.tensor([True]), torch.full((1, 1), 7.0), torch.tensor([6.0]), torch.zeros(1, 1),
+                 torch.ones(1, 1))
+    st.compute_returns(torch.tensor([0.0]), gamma=0.5, lam=1.0, bootstrap_time_outs=True)
+    assert st.returns.flatten().tolist() == pytest.approx([3.0, 4.0])
+    next_obs, _, _, not_terminal = st._next()
+    assert next_obs.flatten().tolist() == [0.0, 7.0] and not_terminal.flatten().tolist() == [1.0, 1.0]

@@ -55,7 +55,7 @@ def run_one_episode(ros, probe, timeout=60.0):
     poses = np.array([msgs.msg_pose4(t) for t in targets])
     assert len(poses) >= 128
     assert all(WORKSPACE.contains(p) for p in poses)
-    assert np.all(np.abs(np.diff(poses, axis=0)) <= AMAX)
+    assert np.all(np.abs(np.diff(poses, axis=0)) <= AMAX + 1e-6)  # float32 observations
     return ended()[0]
 
 
@@ -100,7 +100,8 @@ def test_policy_node_never_leaves_workspace_or_exceeds_step(ros):
     from prpd_policy_node.policy_node import PolicyNode
 
     ros.add(PolicyNode(context=ros.context, parameter_overrides=params(
-        policy="builtin:constant:1,-1,1,-1", trigger="timer", agent_dt=0.02, input_timeout=0.15)))
+        policy="builtin:constant:1,-1,1,-1", trigger="timer", agent_dt=0.02, input_timeout=0.15,
+        integrate_from="target")))
     probe = ros.node("probe")
     pub_rock = probe.create_publisher(PoseStamped, TOPICS["rock_pose"], 10)
     pub_flag = probe.create_publisher(Bool, TOPICS["rock_in_bucket"], 10)
@@ -245,8 +246,9 @@ def test_ur5e_bridge_node(ros):
 
 @pytest.mark.parametrize("bad", ["builtin:nope", "/no/such/policy.npz"])
 def test_policy_node_refuses_bad_policy(ros, bad):
-    from prpd_core.errors import PrpdError
     from prpd_policy_node.policy_node import PolicyNode
+
+    from prpd_core.errors import PrpdError
 
     with pytest.raises(PrpdError):
         PolicyNode(context=ros.context, parameter_overrides=params(policy=bad))

@@ -3,9 +3,12 @@
 import math
 
 import numpy as np
+import pytest
 
 from prpd_core.contract import ACTION_MAX, WORKSPACE
-from prpd_core.ros.safety import SafetyFilter
+from prpd_core.ros.safety import SafetyConfig, SafetyFilter
+
+AMAX = ACTION_MAX.astype(float) + 1e-9
 
 LOW, HIGH = np.array(WORKSPACE.low), np.array(WORKSPACE.high)
 
@@ -24,9 +27,10 @@ def test_enable_needs_bucket_inside_workspace():
     assert not ok and "outside" in msg
 
 
-def test_fuzz_never_outside_workspace_nor_above_step_limit():
+@pytest.mark.parametrize("integrate_from", ["measured", "target"])
+def test_fuzz_never_outside_workspace_nor_above_step_limit(integrate_from):
     rng = np.random.default_rng(0)
-    sf = SafetyFilter()
+    sf = SafetyFilter(SafetyConfig(integrate_from=integrate_from))
     fed(sf, 0.0)
     assert sf.enable(True)[0]
     prev = sf.target.copy()
@@ -47,12 +51,18 @@ def test_fuzz_never_outside_workspace_nor_above_step_limit():
         action = rng.uniform(-5, 5, 4)
         if rng.random() < 0.1:
             action[rng.integers(4)] = rng.choice(bad_values)
+        ref = sf.reference().copy()
         d = sf.step(t, lambda obs, a=action: a)
         if d.target is None:
             continue
         assert np.all(np.isfinite(d.target))
         assert WORKSPACE.contains(d.target)
-        assert np.all(np.abs(d.target - prev) <= ACTION_MAX.astype(float) + 1e-9)
+        if d.hold:
+            assert np.array_equal(d.target, prev)  # a hold repeats the last target
+        else:
+            assert np.all(np.abs(d.target - ref) <= AMAX)  # one step from the reference at most
+            if integrate_from == "target":
+                assert np.array_equal(ref, prev)
         prev = d.target
 
 
@@ -72,6 +82,19 @@ def test_rejects_and_holds():
     assert d.hold and np.array_equal(d.target, target0)
     d = sf.step(0.7, lambda obs: np.ones(4) * 10)
     assert not d.hold and np.allclose(d.target - target0, ACTION_MAX)
+    # measured mode: the next target starts from the measured pose again (no wind-up when held back)
+    fed(sf, 0.8, bucket=(0.0, 0.0, 0.1, 0.0))
+    d = sf.step(0.8, lambda obs: np.ones(4))
+    assert np.allclose(d.target, np.array([0.0, 0.0, 0.1, 0.0]) + ACTION_MAX)
+
+
+def test_bucket_more_than_a_step_outside_holds():
+    sf = SafetyFilter()
+    fed(sf, 0.0)
+    sf.enable(True)
+    fed(sf, 0.1, bucket=(0.0, 0.0, 0.25 + 0.05, 0.0))  # within the plausibility margin, > one step out
+    d = sf.step(0.1, lambda obs: np.zeros(4))
+    assert d.hold and "outside" in d.reason and WORKSPACE.contains(d.target)
 
 
 def test_policy_exception_holds_and_estop_disables():

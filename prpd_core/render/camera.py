@@ -1,0 +1,121 @@
+"""Camera model: pinhole intrinsics (RealSense D435 colour presets), pose in ``tray``, OpenGL matrices.
+
+The pose is that of ``camera_color_optical_frame`` (z forward, x right, y down) in the tray frame, as 7
+numbers [x, y, z, qx, qy, qz, qw], the same convention as the rock detector's ``camera_in_tray``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FRAME_ID = "camera_color_optical_frame"
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole intrinsics without distortion (realsense publishes rectified colour)."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+
+    def k(self) -> list[float]:
+        """Row-major 3x3 camera matrix K."""
+        return [self.fx, 0.0, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0]
+
+    def camera_info(self, frame_id: str = FRAME_ID) -> dict:
+        """sensor_msgs/CameraInfo-like dict (plumb_bob, zero distortion, P = [K | 0])."""
+        k = self.k()
+        return {"frame_id": frame_id, "width": self.width, "height": self.height, "distortion_model": "plumb_bob",
+                "D": [0.0] * 5, "K": k, "R": [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
+                "P": [k[0], 0.0, k[2], 0.0, 0.0, k[4], k[5], 0.0, 0.0, 0.0, 1.0, 0.0]}
+
+    def projection(self, near: float, far: float) -> np.ndarray:
+        """4x4 OpenGL projection whose image rows run top to bottom like the pixel v axis."""
+        w, h = self.width, self.height
+        return np.array([
+            [2 * self.fx / w, 0.0, 1 - 2 * self.cx / w, 0.0],
+            [0.0, 2 * self.fy / h, 2 * self.cy / h - 1, 0.0],
+            [0.0, 0.0, -(far + near) / (far - near), -2 * far * near / (far - near)],
+            [0.0, 0.0, -1.0, 0.0],
+        ])
+
+
+D435_COLOR_640 = CameraIntrinsics(fx=615.0, fy=615.0, cx=320.0, cy=240.0, width=640, height=480)
+D435_COLOR_320 = CameraIntrinsics(fx=307.5, fy=307.5, cx=160.0, cy=120.0, width=320, height=240)
+PRESETS = {"d435_640": D435_COLOR_640, "d435_320": D435_COLOR_320}
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def matrix_to_quat(rot: np.ndarray) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) of a rotation matrix."""
+    m = np.asarray(rot, dtype=float)
+    w = np.sqrt(max(0.0, 1 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
+    x = np.copysign(np.sqrt(max(0.0, 1 + m[0, 0] - m[1, 1] - m[2, 2])) / 2, m[2, 1] - m[1, 2])
+    y = np.copysign(np.sqrt(max(0.0, 1 - m[0, 0] + m[1, 1] - m[2, 2])) / 2, m[0, 2] - m[2, 0])
+    z = np.copysign(np.sqrt(max(0.0, 1 - m[0, 0] - m[1, 1] + m[2, 2])) / 2, m[1, 0] - m[0, 1])
+    q = np.array([x, y, z, w])
+    return q / np.linalg.norm(q)
+
+
+def look_at(eye: tuple[float, float, float], target: tuple[float, float, float],
+            up: tuple[float, float, float] = (1.0, 0.0, 0.0)) -> tuple[float, ...]:
+    """Optical-frame pose (7 numbers) at ``eye`` looking at ``target``; ``up`` points to the image top."""
+    e, t = np.asarray(eye, dtype=float), np.asarray(target, dtype=float)
+    z = (t - e) / np.linalg.norm(t - e)
+    x = np.cross(z, np.asarray(up, dtype=float))
+    if np.linalg.norm(x) < 1e-9:
+        raise ValueError("look_at: 'up' is parallel to the viewing direction")
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return (*map(float, e), *map(float, matrix_to_quat(np.column_stack([x, y, z]))))
+
+
+DEFAULT_POSE_IN_TRAY = look_at((-0.20, 0.0, 0.45), (0.0, 0.0, -0.02))
+"""About 0.5 m from the tray centre, 23 degrees off vertical, on the bucket's side; image top = +x."""
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """Intrinsics + optical-frame pose in ``tray`` + depth range [m]."""
+
+    intrinsics: CameraIntrinsics = D435_COLOR_640
+    pose_in_tray: tuple[float, ...] = field(default=DEFAULT_POSE_IN_TRAY)
+    near: float = 0.05
+    far: float = 3.0
+    frame_id: str = FRAME_ID
+
+    def matrix(self) -> np.ndarray:
+        """4x4 transform optical frame -> tray."""
+        p = np.asarray(self.pose_in_tray, dtype=float)
+        out = np.eye(4)
+        out[:3, :3] = quat_to_matrix(p[3:7])
+        out[:3, 3] = p[:3]
+        return out
+
+    def view(self) -> np.ndarray:
+        """4x4 OpenGL view matrix (tray -> eye; eye frame = optical frame rotated by pi about x)."""
+        t = self.matrix()
+        t[:3, :3] = t[:3, :3] @ np.diag([1.0, -1.0, -1.0])
+        return np.linalg.inv(t)
+
+    def depth_from_zbuffer(self, zbuf: np.ndarray) -> np.ndarray:
+        """Metric depth along the optical axis [m] from an OpenGL depth buffer in [0, 1] (inf = no hit)."""
+        n, f = self.near, self.far
+        z = np.asarray(zbuf, dtype=np.float64)
+        depth = n * f / (f - z * (f - n))
+        return np.where(z >= 1.0 - 1e-7, np.inf, depth)

@@ -1,0 +1,36 @@
+"""`configs/smoke.yaml` on the excavation simulator: under five minutes, one shift, a loadable policy file.
+
+Slow (about four minutes on the 2-core CPU machine); skipped when the simulator cannot be imported.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from prpd_core import contract
+from prpd_core.rl.config import load_config
+from prpd_core.rl.metrics import read_metrics
+from prpd_core.rl.policy_file import load_policy
+from prpd_core.rl.runner import Runner
+
+CONFIG = Path(__file__).resolve().parents[2] / "configs" / "smoke.yaml"
+
+
+@pytest.mark.slow
+def test_smoke_config_trains_and_shifts(tmp_path) -> None:
+    pytest.importorskip("prpd_core.sim.env")
+    t0 = time.perf_counter()
+    result = Runner(load_config(CONFIG), tmp_path, progress=False).train()
+    assert time.perf_counter() - t0 < 300
+    rows = read_metrics(tmp_path / "metrics.jsonl")
+    assert any(r["event"] == "shift" for r in rows)
+    assert rows[-1]["resolution"] == 60.0 and result.schedule["stage"] == 1
+    after = [r for r in rows if r["resolution"] == 60.0]
+    assert all(0.0 <= r["alpha"] <= 1.0 for r in after)
+    assert all(r["success"] is not None for r in rows)  # one full episode per env per iteration
+    policy = load_policy(result.policy_path)  # the contract layout: what the ROS policy node loads
+    action = policy.act([0.0] * contract.NUM_OBS)
+    assert action.shape == (contract.NUM_ACTIONS,) and abs(action).max() <= 1.0

@@ -1,0 +1,96 @@
+"""The batched env on the Newton backend: real physics steps, auto-reset, determinism, bad input."""
+
+import numpy as np
+import pytest
+import torch
+
+from prpd_core.contract import ACTION_MAX, NUM_ACTIONS, NUM_OBS, WORKSPACE
+from prpd_core.errors import PrpdError
+from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
+from prpd_core.sim.scripted import ScriptedScoop
+
+
+def _env(**kw) -> ExcavationVecEnv:
+    base = {"resolution_mm": 70.0, "num_envs": 2, "dr_profile": "paper", "seed": 0}
+    return ExcavationVecEnv(EnvConfig(**{**base, **kw}))
+
+
+@pytest.mark.parametrize("res", [70.0, 40.0])
+def test_short_physics_run_is_finite_and_follows_the_layout(res):
+    env = _env(resolution_mm=res, num_envs=2)
+    obs = env.reset()
+    assert obs.shape == (2, NUM_OBS) and obs.dtype == torch.float32
+    start = env.ground_truth()
+    for _ in range(5):
+        obs, rew, dones, extras = env.step(torch.ones(2, NUM_ACTIONS))
+    truth = env.ground_truth()
+    assert torch.isfinite(obs).all() and torch.isfinite(rew).all()
+    assert rew.shape == (2,) and not dones.any() and extras["time_outs"].dtype == torch.bool
+    # Full positive actions for 5 steps move the target by 5 maxima, unless the workspace clamps it.
+    expected = WORKSPACE.clamp((start["bucket_target"] + 5 * ACTION_MAX).astype(np.float32))
+    assert np.allclose(truth["bucket_target"], expected, atol=1e-5)
+    assert np.allclose(obs[:, 4:8].numpy(), truth["bucket_pose"], atol=1e-5)
+    assert np.allclose(rew.numpy(), truth["rock_pos"][:, 2])
+
+
+def test_auto_reset_at_episode_end_changes_the_rock():
+    env = _env(resolution_mm=20.0, num_envs=2, episode_steps=3)
+    shapes_before = [s.rock_cube_offsets.copy() for s in env.scenes]
+    for step in range(3):
+        obs, _, dones, extras = env.step(np.zeros((2, NUM_ACTIONS)))
+        assert bool(dones.all()) == (step == 2)
+    assert extras["success"].shape == (2,) and "final_observation" in extras
+    assert env.episode_step == 0
+    assert np.allclose(obs[:, 4:8].numpy(), [s.bucket_start for s in env.scenes], atol=1e-5)
+    changed = [not (a.shape == s.rock_cube_offsets.shape and np.allclose(a, s.rock_cube_offsets))
+                for a, s in zip(shapes_before, env.scenes, strict=True)]
+    assert any(changed)
+
+
+def test_same_seed_gives_identical_observations_for_20_steps():
+    runs = []
+    for _ in range(2):
+        env = _env(resolution_mm=50.0, num_envs=2, seed=42)
+        rng = np.random.default_rng(7)
+        trace = [env.get_observations().clone()]
+        for _ in range(20):
+            obs, _, _, _ = env.step(rng.uniform(-1, 1, (2, NUM_ACTIONS)))
+            trace.append(obs.clone())
+        runs.append(torch.stack(trace))
+    assert torch.equal(runs[0], runs[1])
+
+
+def test_scripted_scoop_lifts_the_rock_at_coarse_resolution():
+    env = _env(resolution_mm=60.0, num_envs=2, dr_profile="nominal", seed=5)
+    policy = ScriptedScoop(2)
+    obs = env.get_observations().numpy()
+    for _ in range(env.max_episode_length):
+        obs, _, _, extras = env.step(policy.act(obs))
+        obs = obs.numpy()
+    assert extras["success"].all()
+    assert extras["episode"]["final_rock_height"] > 0.1
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf")])
+def test_non_finite_action_is_refused(bad):
+    env = _env(num_envs=1)
+    action = np.zeros((1, NUM_ACTIONS))
+    action[0, 2] = bad
+    with pytest.raises(PrpdError, match="non-finite action for environment 0"):
+        env.step(action)
+
+
+def test_wrong_action_shape_is_refused():
+    env = _env(num_envs=2)
+    with pytest.raises(PrpdError, match="shape"):
+        env.step(np.zeros((3, NUM_ACTIONS)))
+
+
+@pytest.mark.parametrize(("field", "value", "needle"), [
+    ("resolution_mm", 150.0, "150"), ("resolution_mm", float("nan"), "nan"), ("dr_profile", "wild", "wild"),
+    ("backend", "bullet3", "bullet3"), ("device", "tpu:0", "tpu:0"), ("num_envs", 0, "num_envs"),
+])
+def test_bad_config_is_a_one_line_error_naming_the_value(field, value, needle):
+    with pytest.raises(PrpdError) as err:
+        EnvConfig(**{field: value}).validated()
+    assert needle in str(err.value) and "\n" not in str(err.value)

@@ -46,7 +46,8 @@ def main() -> int:
     if policy is None:
         policy = str(tmp / "lstm_policy.npz")
         write_random_policy(policy)
-    specs = launcher.node_set("sim", {"policy": {"policy": policy, "trigger": "on_input", "executor": args.executor}})[1:]  # policy only
+    overrides = {"policy": {"policy": policy, "trigger": "on_input", "executor": args.executor}}
+    specs = launcher.node_set("sim", overrides)[1:]  # the policy node only
     params = launcher.write_params(specs, tmp / "params.yaml")
     group = launcher.ProcessGroup(specs, params, tmp / "logs").start()
     rclpy.init()
@@ -83,7 +84,7 @@ def main() -> int:
         warmup = 50
         for k in range(args.n + warmup):
             stamp = node.get_clock().now().to_msg()
-            pose = [0.0, 0.0, 0.1, 0.0] + rng.uniform(-0.01, 0.01, 4)
+            pose = np.array([0.0, 0.0, 0.1, 0.0]) + rng.uniform(-0.01, 0.01, 4)
             pub_flag.publish(Bool(data=bool(k % 2)))
             pub_rock.publish(msgs.pose4_msg([0.05, 0.0, 0.02, 0.1], stamp))
             time.sleep(0.001)  # the first two inputs have arrived; the bucket pose completes the set
@@ -103,7 +104,8 @@ def main() -> int:
     a = np.array(lat)
     res = {"n": len(a), "lost": int(np.sum(~np.isfinite(a))), "policy": policy,
            "p50_ms": float(np.percentile(a, 50)), "p90_ms": float(np.percentile(a, 90)),
-           "p99_ms": float(np.percentile(a, 99)), "max_ms": float(np.max(a)), "rate_hz": args.rate, "executor": args.executor}
+           "p99_ms": float(np.percentile(a, 99)), "max_ms": float(np.max(a)), "rate_hz": args.rate,
+           "executor": args.executor}
     print(json.dumps(res, indent=2))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)

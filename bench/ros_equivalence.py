@@ -47,8 +47,7 @@ def direct_success(policy: str, resolution: float, episodes: int, dr: str, seed:
         lp = load_policy(policy)
         act = lambda obs: torch.as_tensor(lp.act_batch(obs.cpu().numpy()), dtype=torch.float32)  # noqa: E731
 
-        def reset():
-            lp._batch_state = None  # a fresh recurrent state per round
+        reset = lp.reset  # a fresh recurrent state per round
 
     t0 = time.monotonic()
     succ, n = run_episodes(env, act, episodes, reset)

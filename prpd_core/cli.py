@@ -13,6 +13,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "prpd_core.sim.cli",
     "prpd_core.rl.cli",
     "prpd_core.ros.cli",
+    "prpd_core.main_job",
 )
 """Each module defines ``register(subparsers)`` adding its sub-command with ``func`` set as default."""
 

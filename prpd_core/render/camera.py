@@ -85,8 +85,10 @@ def look_at(eye: tuple[float, float, float], target: tuple[float, float, float],
     return (*map(float, e), *map(float, matrix_to_quat(np.column_stack([x, y, z]))))
 
 
-DEFAULT_POSE_IN_TRAY = look_at((-0.20, 0.0, 0.45), (0.0, 0.0, -0.02))
-"""About 0.5 m from the tray centre, 23 degrees off vertical, on the bucket's side; image top = +x."""
+DEFAULT_POSE_IN_TRAY: tuple[float, ...] = (0.0, 0.0, 0.6, 1.0, 0.0, 0.0, 0.0)
+"""0.6 m above the tray centre looking straight down (Rx(pi)): the rock detector's default extrinsics, so the
+rendered chain works unconfigured. A tilted view (e.g. ``look_at((-0.1, 0, 0.55), (0, 0, 0))``) sees less of
+the tray floor hidden behind the 60 mm walls the further it tilts."""
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--policy",
         required=True,
         metavar="FILE",
-        help="policy file from the trainer (or builtin:scoop / builtin:zero for plumbing checks); "
+        help="policy file from the trainer (or builtin:scripted, the simulator's scripted scoop); "
         "with --rig: a comma-separated list of files",
     )
     ev.add_argument(
@@ -58,12 +58,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     ev.add_argument("--dr-profile", default="nominal", choices=("nominal", "paper"))
     ev.add_argument("--seed", type=int, default=0)
-    ev.add_argument(
-        "--env",
-        default="excavation",
-        choices=("excavation", "toy"),
-        help="toy: a kinematic stand-in for quick plumbing checks",
-    )
     ev.add_argument("--mode", default="lockstep", choices=("lockstep", "realtime"))
     ev.add_argument(
         "--params", metavar="FILE", help="ROS 2 parameter YAML applied under the eval's own settings"
@@ -106,7 +100,6 @@ def cmd_eval(args: argparse.Namespace) -> int:
         chain=args.chain,
         dr_profile=args.dr_profile,
         seed=args.seed,
-        env=args.env,
         params=args.params,
         mode=args.mode,
     )

@@ -23,7 +23,8 @@ import yaml
 from prpd_core.errors import PrpdError
 
 FASTDDS_PROFILE = Path(__file__).with_name("fastdds_localhost.xml")
-REPO_CONFIGS = Path(__file__).resolve().parents[2] / "configs" / "ros"
+REPO_CONFIGS = Path(__file__).resolve().parents[2] / "ros_ws" / "src" / "prpd_bringup" / "config"
+"""The parameter sets of ``prpd ros up sim|sim-hardware|rig`` (also installed by the prpd_bringup package)."""
 
 
 @dataclass
@@ -46,7 +47,7 @@ NODES: dict[str, tuple[str, str]] = {
 }
 SETS: dict[str, tuple[str, ...]] = {
     "sim": ("sim", "policy"),
-    "sim-hardware": ("sim", "policy", "ur5e_bridge", "force_detector", "bucket_state"),
+    "sim-hardware": ("sim", "policy", "ur5e_bridge", "rock_detector", "force_detector", "bucket_state"),
     "rig": ("policy", "ur5e_bridge", "rock_detector", "force_detector", "bucket_state"),
 }
 """``sim-hardware``: the sim node emulates the rig (chain hardware) and the rig's own nodes run on it."""

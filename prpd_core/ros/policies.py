@@ -1,8 +1,8 @@
 """What the policy node runs: the trainer's policy file, or a small built-in policy for tests and demos.
 
 ``load(spec)``: ``spec`` is a path to a policy file (``prpd_core.rl.policy_file.load_policy``), or
-``builtin:zero``, ``builtin:constant:DX,DY,DZ,DP`` (a fixed action), ``builtin:scoop`` (a scripted
-approach-dip-lift for the toy env), ``builtin:scripted`` (the simulator's scripted scoop, its oracle).
+``builtin:zero``, ``builtin:constant:DX,DY,DZ,DP`` (a fixed action), ``builtin:scripted`` (the simulator's
+scripted scoop, the task's oracle).
 Every result has ``act(obs)``, ``reset()``, ``metadata``, ``sha256``.
 """
 
@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 
-from prpd_core.contract import ACTION_MAX
 from prpd_core.errors import PrpdError
 
 
@@ -43,38 +42,6 @@ class ConstantPolicy(BuiltinPolicy):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         return self.action.copy()
-
-
-class ScoopPolicy(BuiltinPolicy):
-    """Scripted: go above-behind the rock, dip, push under it curled up, then lift straight up."""
-
-    def __init__(self, spec: str) -> None:
-        super().__init__(spec)
-        self.phase = 0
-
-    def reset(self) -> None:
-        self.phase = 0
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        rx, ry, _, flag, bx, by, bz, bp = (float(v) for v in obs)
-        lifting = flag > 0.5 or self.phase >= 3
-        if self.phase == 0:  # above and behind the rock, tines level
-            goal = np.array([rx - 0.08, ry, 0.05, 0.0])
-            if np.all(np.abs(goal[:3] - [bx, by, bz]) < 0.01):
-                self.phase = 1
-        if self.phase == 1:  # dip into the soil behind the rock
-            goal = np.array([rx - 0.08, ry, -0.03, 0.0])
-            if abs(bz + 0.03) < 0.008:
-                self.phase = 2
-        if self.phase == 2:  # push under the rock
-            goal = np.array([rx + 0.01, ry, -0.03, 0.0])
-            if bx > rx - 0.005:
-                self.phase = 3
-        if lifting:  # curl and lift
-            self.phase = 3
-            goal = np.array([bx, by, 0.15, -0.6])
-        a = (goal - np.array([bx, by, bz, bp])) / ACTION_MAX
-        return np.clip(a, -1.0, 1.0).astype(np.float32)
 
 
 class ScriptedPolicy(BuiltinPolicy):
@@ -107,12 +74,10 @@ def load(spec: str):
             if len(vals) != 4 or not all(math.isfinite(v) for v in vals):
                 raise PrpdError(f"builtin:constant needs 4 numbers 'DX,DY,DZ,DP', got '{arg}'")
             return ConstantPolicy(spec, np.array(vals))
-        if kind == "scoop":
-            return ScoopPolicy(spec)
         if kind == "scripted":
             return ScriptedPolicy(spec)
         raise PrpdError(
-            f"unknown built-in policy '{spec}' (builtin:zero, builtin:constant:..., builtin:scoop)"
+            f"unknown built-in policy '{spec}' (builtin:zero, builtin:constant:..., builtin:scripted)"
         )
     path = Path(spec)
     if not path.is_file():

@@ -1,5 +1,5 @@
 """One simulated environment driven one agent step per absolute bucket target: what the sim node does,
-without ROS. Wraps ``ExcavationVecEnv`` (or the toy stand-in) with ``num_envs = 1`` and turns its
+without ROS. Wraps ``ExcavationVecEnv`` with ``num_envs = 1`` and turns its
 batched API into episodes: ``reset()`` -> start event, ``step(target)`` -> step / end events.
 
 What the node publishes is the environment's *observation* (domain randomisation applied: rock noise
@@ -9,7 +9,6 @@ env; the ground truth goes into the episode events.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,17 +17,11 @@ import torch
 from prpd_core.contract import ACTION_MAX, AGENT_DT, EPISODE_STEPS
 from prpd_core.errors import PrpdError
 
-ENVS = ("excavation", "toy")
+ENVS = ("excavation",)
 
 
 def make_env(env: str, resolution_mm: float, dr_profile: str, backend: str, seed: int):
-    """A one-environment VecEnv: the excavation simulator or the kinematic toy."""
-    if env == "toy":
-        from prpd_core.ros.toy_env import ToyEnvConfig, ToyVecEnv
-
-        return ToyVecEnv(
-            ToyEnvConfig(resolution_mm=resolution_mm, num_envs=1, dr_profile=dr_profile, seed=seed)
-        )
+    """A one-environment VecEnv of the excavation simulator."""
     if env == "excavation":
         try:
             from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
@@ -111,6 +104,7 @@ class SimSession:
             "resolution_mm": self.resolution_mm,
             "dr_profile": self.dr_profile,
             "sim_time": self.sim_time,
+            "obs": _rounded(obs),
             "truth": truth,
         }
         return StepOutput(obs, truth, [event])
@@ -163,6 +157,7 @@ class SimSession:
             "sim_time": self.sim_time,
             "rock_in_bucket_true": truth["rock_in_bucket"],
             "rock_z": truth["rock_pos"][2],
+            "obs": _rounded(obs),
         }
         return StepOutput(obs, truth, [event])
 
@@ -178,5 +173,7 @@ def _row(x):
     return a.astype(np.float64) if a.ndim else a.item()
 
 
-def wrap_pitch(p: float) -> float:
-    return (p + math.pi) % (2 * math.pi) - math.pi
+def _rounded(obs: np.ndarray) -> list[float]:
+    """The observation for an event (JSON), 7 decimals: 0.1 µm / 0.1 µrad."""
+    return [round(float(v), 7) for v in obs]
+

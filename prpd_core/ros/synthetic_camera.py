@@ -1,5 +1,5 @@
 """A ray-cast camera for known-answer tests (and a stand-in renderer): an ellipsoid rock of one colour
-on a flat soil plane (tray z = 0), seen by a pinhole camera at a pose in ``tray``. Returns the RGB image
+on a flat soil plane (tray z = 0 by default), seen by a pinhole camera at a pose in ``tray``. Returns the RGB image
 and the aligned depth in mm (uint16), as realsense2_camera publishes them."""
 
 from __future__ import annotations
@@ -26,16 +26,18 @@ def render(
     soil_rgb=SOIL_RGB,
     depth_noise_mm: float = 0.0,
     rng: np.random.Generator | None = None,
+    soil_z: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(rgb uint8 (H, W, 3), depth uint16 mm (H, W)); the rock is rotated by ``rock_pitch`` about +y."""
+    """(rgb uint8 (H, W, 3), depth uint16 mm (H, W)); the rock is rotated by ``rock_pitch`` about +y; the
+    soil is the plane z = ``soil_z``."""
     T = g.pose7_to_matrix(camera_in_tray)
     u, v = np.meshgrid(np.arange(K.width) + 0.0, np.arange(K.height) + 0.0)
     d_cam = np.stack([(u - K.cx) / K.fx, (v - K.cy) / K.fy, np.ones_like(u)], axis=-1)  # z = 1
     d = d_cam @ T[:3, :3].T
     o = T[:3, 3]
-    # Soil plane z = 0.
+    # Soil plane z = soil_z.
     with np.errstate(divide="ignore", invalid="ignore"):
-        s_plane = np.where(d[..., 2] < 0, -o[2] / d[..., 2], np.inf)
+        s_plane = np.where(d[..., 2] < 0, (soil_z - o[2]) / d[..., 2], np.inf)
     # Ellipsoid: in its local frame, |(p - c) R / axes| = 1.
     Re = g.rot_y(rock_pitch)
     axes = np.asarray(semi_axes, dtype=float)

@@ -202,7 +202,6 @@ def run_eval(
     chain: str = "processed",
     dr_profile: str = "nominal",
     seed: int = 0,
-    env: str = "excavation",
     backend: str = "newton",
     params: str | None = None,
     mode: str = "lockstep",
@@ -210,8 +209,20 @@ def run_eval(
     startup_timeout: float = 900.0,
     log: Callable[[str], None] = print,
 ) -> dict:
-    """Sim-in-the-loop trials through the nodes; returns the summary dict (also written to
-    ``bags/summary.json`` and ``bags/summary.csv``)."""
+    """Sim-in-the-loop trials through the nodes (what ``prpd ros eval`` runs); callable from Python.
+
+    ``policy``: a policy file path (or ``builtin:scripted`` / ``builtin:zero`` / ``builtin:constant:...``);
+    ``resolution_mm``: Δ of the simulator; ``trials``: episodes, one bag each under ``bags``
+    (``bags/trial_000`` ...; the folder must not hold trials yet); ``chain``: ``processed`` or ``hardware``;
+    ``dr_profile``: ``nominal`` or ``paper``; ``seed``: the sim node's environment seed (trial i is the
+    i-th episode of that seed); ``params``: a ROS 2 parameter YAML applied under these settings;
+    ``mode``: ``lockstep`` or ``realtime``; ``log``: where progress lines go.
+
+    Returns the summary (also written to ``bags/summary.json`` and ``bags/summary.csv``): the metadata,
+    ``trials``, ``completed``, ``successes``, ``success_rate`` (over completed trials, None if none),
+    ``interrupted``, ``bags`` (paths) and ``results`` (one dict per trial). Raises PrpdError for bad
+    arguments or a node set that does not come up, KeyboardInterrupt after Ctrl-C / SIGTERM (the summary
+    and the partial bag are written first). Signal handling is installed only on the main thread."""
     if chain not in ("processed", "hardware"):
         raise PrpdError(f"--chain must be processed or hardware, got '{chain}'")
     if trials < 1:
@@ -227,7 +238,6 @@ def run_eval(
     common = {"use_sim_time": True}
     overrides = {
         "sim": {
-            "env": env,
             "resolution_mm": float(resolution_mm),
             "dr_profile": dr_profile,
             "backend": backend,
@@ -243,6 +253,7 @@ def run_eval(
         "ur5e_bridge": dict(common),
         "force_detector": dict(common),
         "bucket_state": dict(common),
+        "rock_detector": {**common, "hold_last_s": -1.0},  # lockstep: a hidden rock must not stall the loop
     }
     kind = "sim" if chain == "processed" else "sim-hardware"
     wait_topics = [TOPICS[k] for k in ("episode", "rock_pose", "bucket_pose", "rock_in_bucket", "bucket_target")]
@@ -250,7 +261,7 @@ def run_eval(
     params_file = launcher.write_params(specs, bags / "params.yaml", launcher.load_params_file(params))
     topics = dict(CONTRACT_TOPICS)
     if chain == "hardware":
-        topics.update({k: v for k, v in RIG_TOPICS.items() if "camera" not in k})
+        topics.update(RIG_TOPICS)
     timeout = trial_timeout or max(120.0, EPISODE_STEPS * 2.0)
     base_meta = {
         "policy": policy,
@@ -260,14 +271,14 @@ def run_eval(
         "seed": int(seed),
         "chain": chain,
         "mode": mode,
-        "env": env,
         "backend": backend,
         "agent_dt": AGENT_DT,
         "episode_steps": EPISODE_STEPS,
     }
     results: list[TrialResult] = []
     group = launcher.ProcessGroup(specs, params_file, bags / "logs")
-    previous = signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _sigterm_to_interrupt) if main_thread else None
     ros = None
     interrupted = False
     try:
@@ -308,7 +319,8 @@ def run_eval(
                 results.append(TrialResult(len(results), -1, None, "interrupted", True, 0, 0.0, str(rec.path)))
             ros.close()
         group.stop()
-        signal.signal(signal.SIGTERM, previous)
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
     summary = _summarise(results, base_meta, bags, interrupted)
     log(format_table(summary))
     if interrupted:

@@ -68,11 +68,12 @@ def rest_checks(env: ExcavationVecEnv, settle_steps: int = 20) -> list[CheckResu
     ]
 
 
-def sweep_check(env: ExcavationVecEnv) -> CheckResult:
-    """Drive the bucket through the soil beside the rock: nothing may move (it passes through soil).
+def sweep_check(env: ExcavationVecEnv) -> list[CheckResult]:
+    """Drive the bucket through the soil beside the rock: the soil must not move (it passes through soil).
 
     The bucket first moves sideways above the soil, then lowers its tines into the soil 0.2 m to the side
-    of the rock and sweeps back and forth along x; the largest soil or rock displacement is reported.
+    of the rock and sweeps back and forth along x (about 6 s). Reported: the largest soil displacement,
+    and the rock's displacement over the same time (its slow settling, bounded like the rest sink).
     """
     env.reset()
     truth = env.ground_truth()
@@ -90,8 +91,8 @@ def sweep_check(env: ExcavationVecEnv) -> CheckResult:
             env.step(np.clip((goal - target) / ACTION_MAX, -1, 1))
     moved = np.linalg.norm(env.backend.soil_positions() - before, axis=1).max()
     rock_moved = np.linalg.norm(env.ground_truth()["rock_pos"] - rock_before, axis=1).max()
-    return CheckResult("max soil (and rock) displacement by a sweep that misses the rock",
-                       float(max(moved, rock_moved) * 1e3), 1.0, "mm")
+    return [CheckResult("max soil displacement by a sweep that misses the rock", float(moved * 1e3), 1.0, "mm"),
+            CheckResult("rock displacement during that sweep (max over envs)", float(rock_moved * 1e3), 5.0, "mm")]
 
 
 def scripted_success(env: ExcavationVecEnv, episodes: int) -> CheckResult:
@@ -115,7 +116,7 @@ def run_checks(config: EnvConfig, episodes: int) -> list[CheckResult]:
     """All sanity checks for one backend and resolution (DR off)."""
     nominal = EnvConfig(**{**config.__dict__, "dr_profile": "nominal"})
     env = ExcavationVecEnv(nominal)
-    results = [*rest_checks(env), sweep_check(env)]
+    results = [*rest_checks(env), *sweep_check(env)]
     if episodes > 0:
         env.reset()
         results.append(scripted_success(env, episodes))

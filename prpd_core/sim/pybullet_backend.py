@@ -10,6 +10,8 @@ it closes them, when it is garbage-collected, or when it dies (their pipe reache
 
 from __future__ import annotations
 
+import contextlib
+import itertools
 import os
 import socket
 import subprocess
@@ -31,9 +33,9 @@ __all__ = ["PybulletBackend", "PybulletSettings", "settings_for"]
 
 def settings_for(resolution_mm: float) -> PybulletSettings:
     """Solver settings used at resolution Δ (mm): finer soil needs more solver iterations."""
-    if resolution_mm >= 40:
-        return PybulletSettings(solver_iterations=10)
-    return PybulletSettings(solver_iterations=20)
+    from prpd_core.sim.newton_backend import BUCKET_LOAD_LIMIT  # one torque-limit constant for both engines
+
+    return PybulletSettings(solver_iterations=10 if resolution_mm >= 40 else 20, bucket_load_limit=BUCKET_LOAD_LIMIT)
 
 
 def _worker_main(fd: int) -> None:
@@ -59,7 +61,8 @@ def _worker_main(fd: int) -> None:
                     targets, duration = args
                     for w, t in zip(worlds, targets, strict=True):
                         w.step(t, duration)
-                    reply = np.stack([w.rock_state() for w in worlds])
+                    reply = (np.stack([w.rock_state() for w in worlds]), np.stack([w.bucket_pose for w in worlds]),
+                             np.stack([w.load for w in worlds]))
                 elif cmd == "soil":
                     states = [w.soil_state() for w in worlds]
                     reply = (np.concatenate([s[0] for s in states]), np.concatenate([s[1] for s in states]))
@@ -68,7 +71,7 @@ def _worker_main(fd: int) -> None:
                 else:
                     raise ValueError(f"unknown command {cmd!r}")
                 conn.send(("ok", reply))
-            except Exception:  # noqa: BLE001 - report any failure to the parent, keep serving
+            except Exception:  # report any failure to the parent, keep serving
                 conn.send(("error", traceback.format_exc()))
     except (EOFError, OSError, KeyboardInterrupt):
         pass  # the parent closed the pipe or died
@@ -81,10 +84,8 @@ def _worker_main(fd: int) -> None:
 def _shutdown(procs: list[subprocess.Popen], conns: list[Connection]) -> None:
     """Ask the workers to exit, then terminate/kill stragglers and reap them (no zombies)."""
     for conn in conns:
-        try:
+        with contextlib.suppress(OSError, ValueError):
             conn.send(("close",))
-        except (OSError, ValueError):
-            pass
     for proc in procs:
         try:
             proc.wait(timeout=5)
@@ -114,6 +115,7 @@ class PybulletBackend:
         self._conns: list[Connection] = []
         self._slices: list[slice] = []
         self._rock = np.zeros((0, 10))
+        self._load = np.zeros((0, 3))
         self._soil: tuple[np.ndarray, np.ndarray] | None = None
         self._finalizer = weakref.finalize(self, _shutdown, self._procs, self._conns)
 
@@ -171,7 +173,7 @@ class PybulletBackend:
             self.close()
             self._start(count)
         bounds = np.linspace(0, len(scenes), count + 1).round().astype(int)
-        self._slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+        self._slices = [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
         replies = self._call([("build", scenes[s]) for s in self._slices])
         counts = [c for reply in replies for c in reply[0]]
         self._rock = np.concatenate([reply[1] for reply in replies])
@@ -179,19 +181,26 @@ class PybulletBackend:
         self.num_envs = len(scenes)
         self.scenes = scenes
         self.bucket_pose = np.array([s.bucket_start for s in scenes], dtype=np.float32)
+        self._load = np.zeros((len(scenes), 3))
         self._soil = None
 
     def step(self, bucket_target: np.ndarray, duration: float) -> None:
         """Advance every environment by ``duration`` s, the bucket moving linearly to ``bucket_target``.
 
         ``bucket_target`` is (N, 4) [x, y, z, pitch] in the tray frame. Afterwards ``bucket_pose`` is the
-        commanded target, as in the Newton backend (the driven body trails it by well under a millimetre).
+        commanded pose reached, which lags the target along any axis the torque limit held back (as in the
+        Newton backend); the constraint-driven body trails it by well under a millimetre.
         """
         target = np.asarray(bucket_target, dtype=np.float64).reshape(self.num_envs, 4)
         replies = self._call([("step", target[s], float(duration)) for s in self._slices])
-        self._rock = np.concatenate(replies)
+        self._rock = np.concatenate([r[0] for r in replies])
+        self.bucket_pose = np.concatenate([r[1] for r in replies]).astype(np.float32)
+        self._load = np.concatenate([r[2] for r in replies])
         self._soil = None
-        self.bucket_pose = target.astype(np.float32)
+
+    def bucket_load(self) -> np.ndarray:
+        """The rock's contact force on each bucket in the last substep (N, 3) [N], world axes."""
+        return self._load.copy()
 
     # ---------------------------------------------------------------- read
     def rock_pose(self) -> tuple[np.ndarray, np.ndarray]:

@@ -10,13 +10,14 @@ floor and four walls as in the Newton backend.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
-from prpd_core.sim.scene import BucketGeometry, Scene
+from prpd_core.sim.scene import TABLE_HALF_WIDTH, BucketGeometry, Scene
 
 # Collision groups (bit masks): a pair collides when (group_a & mask_b) and (group_b & mask_a).
 SOIL, BUCKET, ROCK = 1, 2, 4
@@ -35,6 +36,9 @@ class PybulletSettings:
     """Mass of the constraint-driven bucket [kg] (light, so the constraint dominates)."""
     bucket_max_force: float = 2000.0
     """Force limit of the fixed constraint that drives the bucket [N]."""
+    bucket_load_limit: float = 30.0
+    """Rock load [N] per axis above which the arm's torque limit holds the bucket back (x DR torque weight);
+    the backend sets it to the Newton backend's ``BUCKET_LOAD_LIMIT``."""
     restitution: float = 0.0
     settle_time: float = 0.3
     """Simulated seconds the freshly built soil and rock settle under gravity before being put to sleep, so
@@ -42,6 +46,10 @@ class PybulletSettings:
     soil_lateral_scale: float = 0.96
     """Horizontal side of a soil box as a fraction of Δ: a small gap between neighbouring boxes (and the
     walls) keeps a packed bed from jamming and "boiling"; boxes still stack face to face vertically."""
+    soil_friction: float = 1.0
+    """Friction coefficient of each soil box. pybullet multiplies the two bodies' coefficients, so grain-grain
+    friction is its square and grain-rock friction its product with the rock's DR friction (Newton keeps
+    grain friction at 1.0)."""
     sleep_speed: float = 0.05
     """Bullet sleeping threshold [m/s, rad/s]: soil and rock calm for 2 s sleep until a moving body touches
     them (the soil and the rock start asleep, as the scene is generated at rest)."""
@@ -115,6 +123,8 @@ class ExcavationWorld:
         self._settle()
         self.bucket_pose = np.asarray(scene.bucket_start, dtype=np.float64).copy()
         self.force = np.asarray(scene.rock_external_force, dtype=np.float64).tolist()
+        self.load = np.zeros(3)
+        self.load_limit = self.settings.bucket_load_limit * np.asarray(scene.torque_weight, dtype=np.float64)
         return len(self.soil)
 
     def _dynamics(self, body: int, friction: float) -> None:
@@ -142,7 +152,7 @@ class ExcavationWorld:
         cx, cy = scene.tray_centre_xy
         wall_h = (scene.ground_z - scene.floor_z) + TRAY_WALL_ABOVE_GROUND
         zc = scene.floor_z + wall_h / 2
-        boxes = [((cx, cy, scene.floor_z - t), (half + 2 * t, half + 2 * t, t))]
+        boxes = [((cx, cy, scene.floor_z - t), (TABLE_HALF_WIDTH, TABLE_HALF_WIDTH, t))]  # tray floor and table
         for sx, sy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             centre = (cx + sx * (half + t), cy + sy * (half + t), zc)
             extent = (t, half + 2 * t, wall_h / 2) if sx else (half + 2 * t, t, wall_h / 2)
@@ -151,7 +161,7 @@ class ExcavationWorld:
             shape = c.createCollisionShape(p.GEOM_BOX, halfExtents=extent)
             body = c.createMultiBody(0.0, shape, basePosition=centre)
             c.setCollisionFilterGroupMask(body, -1, SOIL, SOIL | ROCK)
-            self._dynamics(body, scene.friction)
+            self._dynamics(body, self.settings.soil_friction)
 
     def _add_soil(self, scene: Scene) -> None:
         c = self.client
@@ -205,27 +215,43 @@ class ExcavationWorld:
 
     # ------------------------------------------------------------------ step
     def step(self, target: np.ndarray, duration: float) -> None:
-        """Simulate ``duration`` s while the bucket's constraint moves linearly to ``target`` [x, y, z, pitch]."""
+        """Simulate ``duration`` s while the bucket's constraint moves linearly to ``target`` [x, y, z, pitch].
+
+        Torque limit (as in the Newton backend): before every substep, each axis along which the rock's load
+        on the bucket exceeds ``load_limit`` and opposes the motion is held back, so the reached pose
+        (``bucket_pose``) can lag the target.
+        """
         c, cfg = self.client, self.settings
         n = max(1, round(cfg.substeps * duration / cfg.agent_dt))
         dt = duration / n
         if abs(dt - cfg.timestep) > 1e-12:
             c.setTimeStep(dt)
-        start, goal = self.bucket_pose, np.asarray(target, dtype=np.float64)
-        velocity = (goal - start) / duration
-        for k in range(1, n + 1):
-            pose = start + (goal - start) * (k / n)
+        increment = (np.asarray(target, dtype=np.float64) - self.bucket_pose) / n
+        for k in range(n):
+            inc = increment.copy()
+            held = (self.load * inc[:3] < 0.0) & (np.abs(self.load) > self.load_limit)
+            inc[:3][held] = 0.0
+            self.bucket_pose = self.bucket_pose + inc
+            pose = self.bucket_pose
             c.changeConstraint(self.constraint, jointChildPivot=pose[:3].tolist(),
                                jointChildFrameOrientation=pitch_quat(pose[3]), maxForce=cfg.bucket_max_force)
-            if k == 1:  # start each segment at the commanded velocity (no lag behind the constraint)
-                c.resetBaseVelocity(self.bucket_body, velocity[:3].tolist(), [0.0, float(velocity[3]), 0.0])
+            if k == 0:  # start each segment at the commanded velocity (no lag behind the constraint)
+                c.resetBaseVelocity(self.bucket_body, (inc[:3] / dt).tolist(), [0.0, float(inc[3] / dt), 0.0])
             if self.force[0] or self.force[1] or self.force[2]:
                 pos, _ = c.getBasePositionAndOrientation(self.rock)
                 c.applyExternalForce(self.rock, -1, self.force, pos, p.WORLD_FRAME)
             c.stepSimulation()
+            self.load = self._rock_load()
         if abs(dt - cfg.timestep) > 1e-12:
             c.setTimeStep(cfg.timestep)
-        self.bucket_pose = goal.copy()
+
+    def _rock_load(self) -> np.ndarray:
+        """The rock's contact force on the bucket in the last substep (3,) [N], world axes."""
+        total = np.zeros(3)
+        for pt in self.client.getContactPoints(bodyA=self.bucket_body, bodyB=self.rock):
+            # Normal on B (the rock) points towards A (the bucket); friction directions act on A.
+            total += pt[9] * np.asarray(pt[7]) + pt[10] * np.asarray(pt[11]) + pt[12] * np.asarray(pt[13])
+        return total
 
     # ------------------------------------------------------------------ read
     def rock_state(self) -> np.ndarray:
@@ -251,7 +277,5 @@ class ExcavationWorld:
 
     def close(self) -> None:
         """Disconnect the physics client."""
-        try:
+        with contextlib.suppress(p.error):
             self.client.disconnect()
-        except p.error:
-            pass

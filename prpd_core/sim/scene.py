@@ -17,6 +17,9 @@ from prpd_core.errors import PrpdError
 from prpd_core.sim.randomization import EpisodeParams
 
 TRAY_WIDTH = 0.15
+TABLE_HALF_WIDTH = 0.45
+"""Half side [m] of the table the tray stands on (top at the tray floor): a rock carried out of the tray
+and dropped lands on it instead of falling for ever."""
 """Inner side of the square tray [m]; the soil depth follows from the soil volume."""
 BUCKET_START = np.array([-0.15, 0.0, 0.06, 0.0])
 """Nominal bucket start [x, y, z, pitch] in ``tray``: behind the rock, tines level, above the soil."""

@@ -2,7 +2,9 @@
 
 Colour and depth are paired by stamp (realsense stamps the aligned depth with the colour frame's time);
 camera_info supplies the intrinsics; ``camera_in_tray`` (7 numbers) the extrinsics. The maths is in
-prpd_core.ros.rock_detector."""
+prpd_core.ros.rock_detector. When the rock is not found (hidden by the bucket, out of view) the last
+detection is re-published with the new image's stamp for up to ``hold_last_s`` seconds (node clock; < 0:
+without limit), after which nothing is published and the policy node holds on the stale input."""
 
 from __future__ import annotations
 
@@ -33,6 +35,7 @@ class RockDetectorNode(Node):
                 "min_area_px": (30, "smallest blob accepted as the rock [pixels]"),
                 "depth_scale": (0.001, "metres per depth unit (16UC1 mm)"),
                 "max_pair_dt": (0.02, "colour and depth stamps further apart than this [s] are not paired"),
+                "hold_last_s": (1.0, "re-publish the last detection for this long when the rock is not found [s]"),
             },
         )
         self.p = p
@@ -48,6 +51,7 @@ class RockDetectorNode(Node):
         self.depth = None
         self.detections = 0
         self.misses = 0
+        self.last: tuple[list[float], float] | None = None  # (pose4, time of its image)
         self.pub = self.create_publisher(PoseStamped, TOPICS["rock_pose"], 10)
         self.create_subscription(CameraInfo, TOPICS["color_info"], self.on_info, qos_profile_sensor_data)
         self.create_subscription(Image, TOPICS["color_image"], self.on_color, qos_profile_sensor_data)
@@ -79,12 +83,19 @@ class RockDetectorNode(Node):
         except PrpdError as exc:
             self.get_logger().warn(str(exc), throttle_duration_sec=5.0)
             return
+        t = msgs.stamp_to_sec(color.header.stamp)
         if det is None:
             self.misses += 1
-            self.get_logger().warn("no rock in view", throttle_duration_sec=2.0)
+            hold = float(self.p["hold_last_s"])
+            if self.last is not None and (hold < 0 or t - self.last[1] <= hold):
+                self.pub.publish(msgs.pose4_msg(self.last[0], color.header.stamp))
+            else:
+                self.get_logger().warn("no rock in view", throttle_duration_sec=2.0)
             return
         self.detections += 1
-        self.pub.publish(msgs.pose4_msg([det.x, det.y, det.z, det.pitch], color.header.stamp))
+        pose = [det.x, det.y, det.z, det.pitch]
+        self.last = (pose, t)
+        self.pub.publish(msgs.pose4_msg(pose, color.header.stamp))
 
 
 def main(args: list[str] | None = None) -> int:

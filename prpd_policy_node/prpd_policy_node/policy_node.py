@@ -37,7 +37,7 @@ class PolicyNode(Node):
             {
                 "policy": (
                     "",
-                    "policy file (trainer output) or builtin:zero|builtin:constant:DX,DY,DZ,DP|builtin:scoop",
+                    "policy file (trainer output) or builtin:zero|builtin:constant:DX,DY,DZ,DP|builtin:scripted",
                 ),
                 "trigger": ("timer", "timer (every agent_dt) or on_input (once per new observation)"),
                 "agent_dt": (AGENT_DT, "agent step [s] on the node clock"),

@@ -4,9 +4,12 @@ Publishes /clock, /prpd/rock_pose, /prpd/rock_in_bucket, /prpd/bucket_pose, /prp
 step / end events); service /prpd/reset (std_srvs/Trigger). ``mode``: ``lockstep`` advances exactly one
 agent step per command (and re-sends the current observation every ``republish_period`` s while it
 waits), ``realtime`` steps on a wall timer at ``agent_dt`` towards the latest command. ``chain``:
-``processed`` consumes /prpd/bucket_target; ``hardware`` consumes the UR controller's JointTrajectory and
-also publishes /joint_states (bucket pose through UR5e IK) and the force-sensor wrench, so the
-perception and driver chain runs in the loop (camera images: not yet, see docs/ros.md).
+``processed`` consumes /prpd/bucket_target and publishes the observation on the /prpd/* topics;
+``hardware`` emulates the rig instead: it consumes the UR controller's JointTrajectory and publishes
+/joint_states (bucket pose through UR5e IK), the force-sensor wrench (rock weight while the observed flag
+is set) and the RealSense colour + aligned depth + camera_info (prpd_core.ros.camera_emulation), so the
+rig's bridge, bucket-state, force and rock detectors run in the loop (``rock_source`` = ``direct`` publishes
+/prpd/rock_pose itself instead of the images).
 """
 
 from __future__ import annotations
@@ -14,9 +17,9 @@ from __future__ import annotations
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
@@ -24,8 +27,10 @@ from trajectory_msgs.msg import JointTrajectory
 from prpd_core.contract import AGENT_DT
 from prpd_core.errors import PrpdError
 from prpd_core.ros import msgs
+from prpd_core.ros.camera_emulation import PRESETS, RENDERERS, CameraEmulator
 from prpd_core.ros.kinematics import DEFAULT_TOOL_OFFSET, DEFAULT_TRAY_IN_BASE, JOINT_NAMES, BucketKinematics
 from prpd_core.ros.node_utils import declare, run
+from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY
 from prpd_core.ros.sim_session import SimSession, make_env
 from prpd_core.ros.topics import EVENT_QOS, TOPICS
 
@@ -38,10 +43,7 @@ class SimNode(Node):
         p = declare(
             self,
             {
-                "env": (
-                    "excavation",
-                    "excavation (the batched simulator) or toy (kinematic stand-in for tests)",
-                ),
+                "env": ("excavation", "environment: excavation (the batched simulator, one env)"),
                 "resolution_mm": (50.0, "simulation resolution Δ [mm]"),
                 "dr_profile": ("nominal", "domain randomisation profile: nominal or paper"),
                 "backend": ("newton", "physics backend of the simulator"),
@@ -62,14 +64,36 @@ class SimNode(Node):
                 "rock_mass": (1.0, "hardware chain: rock mass [kg] behind the emulated wrench"),
                 "wrench_noise": (0.0, "hardware chain: std of the emulated force noise [N]"),
                 "wrench_frame": ("tool0", "hardware chain: frame_id of the emulated wrench"),
+                "rock_source": ("camera", "hardware chain: camera (emulated RealSense images) or direct"),
+                "camera_renderer": (
+                    "scene",
+                    f"hardware chain: {' or '.join(RENDERERS)} (prpd_core.ros.camera_emulation)",
+                ),
+                "camera_preset": ("d435_320", f"hardware chain: emulated intrinsics ({', '.join(PRESETS)})"),
+                "camera_in_tray": (
+                    list(DEFAULT_CAMERA_IN_TRAY),
+                    "hardware chain: camera_color_optical_frame in tray [x y z qx qy qz qw]",
+                ),
+                "depth_noise_mm": (0.0, "hardware chain: std of the emulated depth noise [mm]"),
             },
         )
         if p["mode"] not in ("lockstep", "realtime"):
             raise PrpdError(f"mode '{p['mode']}' is not lockstep or realtime")
         if p["chain"] not in ("processed", "hardware"):
             raise PrpdError(f"chain '{p['chain']}' is not processed or hardware")
+        if p["rock_source"] not in ("camera", "direct"):
+            raise PrpdError(f"rock_source '{p['rock_source']}' is not camera or direct")
         self.p = p
         self.hardware = p["chain"] == "hardware"
+        self.camera = None
+        if self.hardware and p["rock_source"] == "camera":
+            self.camera = CameraEmulator(
+                p["camera_renderer"],
+                p["camera_preset"],
+                p["camera_in_tray"],
+                depth_noise_mm=float(p["depth_noise_mm"]),
+                seed=int(p["seed"]),
+            )
         env = make_env(p["env"], float(p["resolution_mm"]), p["dr_profile"], p["backend"], int(p["seed"]))
         self.session = SimSession(
             env, float(p["resolution_mm"]), p["dr_profile"], int(p["seed"]), float(p["agent_dt"])
@@ -82,13 +106,19 @@ class SimNode(Node):
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_clock = self.create_publisher(Clock, TOPICS["clock"], 10)
-        self.pub_rock = self.create_publisher(PoseStamped, TOPICS["rock_pose"], reliable)
-        self.pub_flag = self.create_publisher(Bool, TOPICS["rock_in_bucket"], reliable)
-        self.pub_bucket = self.create_publisher(PoseStamped, TOPICS["bucket_pose"], reliable)
         self.pub_episode = self.create_publisher(String, TOPICS["episode"], EVENT_QOS)
+        if self.camera is None:  # otherwise the rock detector publishes it
+            self.pub_rock = self.create_publisher(PoseStamped, TOPICS["rock_pose"], reliable)
+        if not self.hardware:  # otherwise the force detector and the bucket-state node do
+            self.pub_flag = self.create_publisher(Bool, TOPICS["rock_in_bucket"], reliable)
+            self.pub_bucket = self.create_publisher(PoseStamped, TOPICS["bucket_pose"], reliable)
         if self.hardware:
             self.pub_joints = self.create_publisher(JointState, TOPICS["joint_states"], reliable)
             self.pub_wrench = self.create_publisher(WrenchStamped, TOPICS["wrench"], reliable)
+            if self.camera is not None:
+                self.pub_info = self.create_publisher(CameraInfo, TOPICS["color_info"], qos_profile_sensor_data)
+                self.pub_color = self.create_publisher(Image, TOPICS["color_image"], qos_profile_sensor_data)
+                self.pub_depth = self.create_publisher(Image, TOPICS["depth_image"], qos_profile_sensor_data)
             self.create_subscription(
                 JointTrajectory, TOPICS["joint_trajectory"], self.on_trajectory, reliable
             )
@@ -103,7 +133,16 @@ class SimNode(Node):
         self.get_logger().info(
             f"sim node up: env={p['env']} Δ={p['resolution_mm']} mm dr={p['dr_profile']} "
             f"mode={p['mode']} chain={p['chain']}"
+            + (f" rock_source={p['rock_source']} camera_renderer={p['camera_renderer']}" if self.hardware else "")
         )
+
+    def close(self) -> None:
+        """Free the renderer and the simulator (node_utils.run calls it on shutdown)."""
+        if self.camera is not None:
+            self.camera.close()
+        close = getattr(self.session.env, "close", None)
+        if close is not None:
+            close()
 
     # --- episodes --------------------------------------------------------------------------------
     def start_episode(self) -> dict:
@@ -199,7 +238,10 @@ class SimNode(Node):
             self.pub_wrench.publish(msgs.wrench_msg((0.0, 0.0, force), stamp, self.p["wrench_frame"]))
         else:
             self.pub_flag.publish(Bool(data=flag))
-        self.pub_rock.publish(msgs.pose4_msg([obs[0], obs[1], obs[2]], stamp, z=rock_z))
+        if self.camera is not None:
+            self.publish_camera(obs, stamp)
+        else:
+            self.pub_rock.publish(msgs.pose4_msg([obs[0], obs[1], obs[2]], stamp, z=rock_z))
         if self.hardware:
             q = self.kin.inverse(obs[4:8], self.q)
             if q is None:
@@ -209,6 +251,14 @@ class SimNode(Node):
             self.pub_joints.publish(msgs.joint_state_msg(JOINT_NAMES, self.q, stamp))
         else:
             self.pub_bucket.publish(msgs.pose4_msg(obs[4:8], stamp))
+
+    def publish_camera(self, obs: np.ndarray, stamp) -> None:
+        """The scene with the rock where the observation puts it (DR applied), as the RealSense shows it."""
+        rgb, depth = self.camera.render(self.session.env, obs)
+        frame = "camera_color_optical_frame"
+        self.pub_info.publish(msgs.camera_info_msg(self.camera.intrinsics, stamp, frame))
+        self.pub_depth.publish(msgs.depth_image_msg(depth, stamp, frame))
+        self.pub_color.publish(msgs.rgb_image_msg(rgb, stamp, frame))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -28,15 +28,16 @@ def read_independently(bag):
 
 
 def run_cli(args, timeout=240):
-    return subprocess.run(CLI + args, capture_output=True, text=True, timeout=timeout, env=os.environ.copy())
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout, env=os.environ.copy())
 
 
-@pytest.mark.parametrize("chain", ["processed", "hardware"])
+@pytest.mark.parametrize("chain", ["processed", pytest.param("hardware", marks=pytest.mark.slow)])
 def test_eval_writes_one_bag_per_trial(tmp_path, chain):
+    """``prpd ros eval --trials 4`` on the real simulator: 4 bags that rosbags reads, topics and metadata."""
     bags = tmp_path / "bags"
-    trials = 4 if chain == "processed" else 2
-    r = run_cli(["eval", "--policy", "builtin:scoop", "--env", "toy", "--resolution", "50", "--trials",
-                 str(trials), "--bags", str(bags), "--chain", chain])
+    trials = 4
+    r = run_cli(["eval", "--policy", "builtin:scripted", "--resolution", "70", "--trials",
+                 str(trials), "--bags", str(bags), "--chain", chain], timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "success" in r.stdout and str(bags / "trial_000") in r.stdout
     dirs = sorted(bags.glob("trial_*"))
@@ -45,7 +46,7 @@ def test_eval_writes_one_bag_per_trial(tmp_path, chain):
         topics, n, custom = read_independently(d)
         expected = set(CONTRACT_TOPICS) - {"/prpd/estop"}  # nobody pressed the e-stop
         if chain == "hardware":
-            expected |= {t for t in RIG_TOPICS if "camera" not in t}
+            expected |= set(RIG_TOPICS)
         assert expected <= topics, expected - topics
         assert n > 5 * 128
         for k in META_KEYS:
@@ -54,6 +55,7 @@ def test_eval_writes_one_bag_per_trial(tmp_path, chain):
         assert custom["prpd.trial_index"] == str(i)
         assert custom["prpd.outcome"] in ("success", "failure")
         assert custom["prpd.chain"] == chain
+        assert custom["prpd.resolution_mm"] == "70.0" and custom["prpd.dr_profile"] == "nominal"
     summary = json.loads((bags / "summary.json").read_text())
     assert summary["trials"] == trials and summary["completed"] == trials
     assert (bags / "summary.csv").read_text().count("\n") == trials + 1
@@ -61,13 +63,13 @@ def test_eval_writes_one_bag_per_trial(tmp_path, chain):
 
 def test_ctrl_c_keeps_the_partial_trial(tmp_path):
     bags = tmp_path / "bags"
-    proc = subprocess.Popen(CLI + ["eval", "--policy", "builtin:scoop", "--env", "toy", "--trials", "3",
+    proc = subprocess.Popen([*CLI, "eval", "--policy", "builtin:scripted", "--resolution", "70", "--trials", "3",
                                    "--bags", str(bags), "--mode", "realtime"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     t_end = time.monotonic() + 60
     while not (bags / "trial_000").exists() and time.monotonic() < t_end:
         time.sleep(0.1)
-    time.sleep(2.0)  # mid-episode (realtime: 12.8 s per episode)
+    time.sleep(3.0)  # mid-episode (realtime: 12.8 s per episode)
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 130, out
@@ -86,23 +88,27 @@ def test_ctrl_c_keeps_the_partial_trial(tmp_path):
 def test_bad_input_is_one_line_error(tmp_path):
     r = run_cli(["eval", "--policy", str(tmp_path / "missing.npz"), "--bags", str(tmp_path / "b")], timeout=60)
     assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and "does not exist" in r.stderr
-    r = run_cli(["eval", "--policy", "builtin:scoop", "--trials", "0", "--bags", str(tmp_path / "b")], timeout=60)
+    r = run_cli(["eval", "--policy", "builtin:scripted", "--trials", "0", "--bags", str(tmp_path / "b")], timeout=60)
     assert r.returncode == 2 and "--trials" in r.stderr
 
 
 def test_up_starts_and_stops_the_node_set(tmp_path):
     params = tmp_path / "p.yaml"
-    params.write_text(yaml.safe_dump({"prpd_sim": {"ros__parameters": {"env": "toy", "mode": "realtime",
+    params.write_text(yaml.safe_dump({"prpd_sim": {"ros__parameters": {"resolution_mm": 70.0, "mode": "realtime",
                                                                        "auto_reset": True}},
-                                      "prpd_policy": {"ros__parameters": {"policy": "builtin:scoop",
+                                      "prpd_policy": {"ros__parameters": {"policy": "builtin:scripted",
                                                                           "use_sim_time": True,
                                                                           "enabled": True}}}))
-    proc = subprocess.Popen(CLI + ["up", "sim", "--params", str(params), "--run-dir", str(tmp_path / "run")],
+    proc = subprocess.Popen([*CLI, "up", "sim", "--params", str(params), "--run-dir", str(tmp_path / "run")],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    time.sleep(6.0)
+    log = tmp_path / "run" / "logs" / "sim.log"
+    t_end = time.monotonic() + 60
+    while time.monotonic() < t_end and not (log.is_file() and "sim node up" in log.read_text()):
+        time.sleep(0.2)
+    time.sleep(2.0)
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0, out
     assert "stopped: sim rc=0, policy rc=0" in out
-    log = (tmp_path / "run" / "logs" / "sim.log").read_text()
-    assert "sim node up" in log
+    assert "sim node up" in log.read_text()
+    assert "enabled" in (tmp_path / "run" / "logs" / "policy.log").read_text()  # it got the sim's inputs

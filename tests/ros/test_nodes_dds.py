@@ -38,70 +38,134 @@ def collect(node, msg_type, topic, depth=100):
     return got
 
 
-def run_one_episode(ros, probe, timeout=60.0):
-    events = collect(probe, String, TOPICS["episode"])
-    targets = collect(probe, PoseStamped, TOPICS["bucket_target"], 200)
+SIM = {"env": "excavation", "resolution_mm": 70.0, "dr_profile": "nominal", "seed": 3}
+"""The real simulator (Newton, CPU) at its coarsest Δ: about 10 s per episode."""
+
+
+@pytest.fixture(scope="module")
+def direct_episode():
+    """The same first episode without ROS: SimSession + the same policy + the contract's target rule."""
+    from prpd_core.contract import WORKSPACE as WS
+    from prpd_core.ros import policies
+    from prpd_core.ros.sim_session import SimSession, make_env
+
+    env = make_env(SIM["env"], SIM["resolution_mm"], SIM["dr_profile"], "newton", SIM["seed"])
+    session = SimSession(env, SIM["resolution_mm"], SIM["dr_profile"], SIM["seed"])
+    out = session.reset()
+    policy = policies.load("builtin:scripted")
+    amax = ACTION_MAX.astype(np.float64)
+    steps = []
+    while not out.done:
+        a = np.clip(np.asarray(policy(out.obs), dtype=np.float64), -1, 1)
+        out = session.step(WS.clamp(out.obs[4:8].astype(np.float64) + a * amax))
+        steps.append(out.events[0])
+    env.close()
+    return steps
+
+
+def run_one_episode(probe, timeout=120.0):
+    """Reset, enable, wait for the end event; returns (events of the episode, published targets)."""
+    events = collect(probe, String, TOPICS["episode"], 500)
+    targets = collect(probe, PoseStamped, TOPICS["bucket_target"], 500)
     assert call(probe, SetBool, TOPICS["enable"], SetBool.Request(data=False)).success
-    resp = call(probe, Trigger, TOPICS["reset"], Trigger.Request())
+    resp = call(probe, Trigger, TOPICS["reset"], Trigger.Request(), timeout=60.0)
     assert resp.success
     episode = int(resp.message.split()[1])
     assert call(probe, SetBool, TOPICS["enable"], SetBool.Request(data=True)).success
 
-    def ended():
-        return [e for e in map(lambda m: json.loads(m.data), list(events)) if e["event"] == "end"
-                and e["episode"] == episode]
+    def mine():
+        return [e for e in (json.loads(m.data) for m in list(events)) if e.get("episode") == episode]
 
-    assert wait_for(ended, timeout), "no end event"
+    assert wait_for(lambda: any(e["event"] == "end" for e in mine()), timeout), "no end event"
     poses = np.array([msgs.msg_pose4(t) for t in targets])
     assert len(poses) >= 128
     assert all(WORKSPACE.contains(p) for p in poses)
-    assert np.all(np.abs(np.diff(poses, axis=0)) <= AMAX + 1e-6)  # float32 observations
-    return ended()[0]
+    return mine(), poses
 
 
-def test_sim_and_policy_round_trip_processed(ros):
+def check_steps(evs, poses):
+    """Every target one step at most from the bucket pose it was computed from (the previous obs)."""
+    steps = [e for e in evs if e["event"] == "step"]
+    end = next(e for e in evs if e["event"] == "end")
+    assert end["steps"] == 128 and len(steps) == 127  # the 128th step ends the episode
+    start = next(e for e in evs if e["event"] == "start")
+    buckets = np.array([start["obs"][4:8]] + [e["obs"][4:8] for e in steps])
+    assert np.all(np.abs(poses[:128] - buckets) <= AMAX + 1e-6)
+    return steps, end
+
+
+def test_sim_and_policy_round_trip_processed(ros, direct_episode):
+    """Real simulator + policy node over DDS reproduce the direct (no-ROS) episode action for action."""
     from prpd_policy_node.policy_node import PolicyNode
     from prpd_sim_node.sim_node import SimNode
+    from rosgraph_msgs.msg import Clock
 
-    ros.add(SimNode(context=ros.context, parameter_overrides=params(env="toy", mode="lockstep")))
+    ros.add(SimNode(context=ros.context, parameter_overrides=params(**SIM, mode="lockstep")))
     ros.add(PolicyNode(context=ros.context, parameter_overrides=params(
-        policy="builtin:scoop", trigger="on_input", use_sim_time=True)))
+        policy="builtin:scripted", trigger="on_input", use_sim_time=True)))
     probe = ros.node("probe")
-    clocks = collect(probe, __import__("rosgraph_msgs.msg").msg.Clock, TOPICS["clock"])
-    end = run_one_episode(ros, probe)
-    assert end["steps"] == 128 and end["success"] is True
-    assert len(clocks) > 100
+    clocks = collect(probe, Clock, TOPICS["clock"], 500)
+    evs, poses = run_one_episode(probe)
+    steps, end = check_steps(evs, poses)
+    assert len(poses) == 128  # lockstep: exactly one target per step
+    direct_actions = np.array([e["action"] for e in direct_episode[:-1]])
+    assert np.abs(np.array([e["action"] for e in steps]) - direct_actions).max() < 1e-4
+    assert end["success"] is direct_episode[-1]["success"] is True  # the oracle lifts this rock
+    assert end["return"] == pytest.approx(direct_episode[-1]["return"], abs=1e-3)
+    assert len(clocks) >= 128
 
 
-def test_sim_and_policy_round_trip_hardware_chain(ros):
+@pytest.mark.parametrize("renderer", ["scene", "standin"])
+def test_sim_and_policy_round_trip_hardware_chain(ros, direct_episode, renderer):
+    """The sim emulates the rig (joint states, wrench, RealSense images) and the rig's bridge, bucket-state,
+    force and rock detector nodes close the loop; the detector's rock poses match the sim's observation."""
     from prpd_perception.bucket_state_node import BucketStateNode
     from prpd_perception.force_detector_node import ForceDetectorNode
+    from prpd_perception.rock_detector_node import RockDetectorNode
     from prpd_policy_node.policy_node import PolicyNode
     from prpd_policy_node.ur5e_bridge_node import Ur5eBridge
     from prpd_sim_node.sim_node import SimNode
 
     sim_time = params(use_sim_time=True)
-    ros.add(SimNode(context=ros.context, parameter_overrides=params(env="toy", chain="hardware")))
-    ros.add(Ur5eBridge(context=ros.context, parameter_overrides=sim_time))
-    ros.add(BucketStateNode(context=ros.context, parameter_overrides=sim_time))
-    ros.add(ForceDetectorNode(context=ros.context, parameter_overrides=sim_time))
+    ros.add(SimNode(context=ros.context, parameter_overrides=params(**SIM, chain="hardware",
+                                                                    camera_renderer=renderer)))
+    for cls in (Ur5eBridge, BucketStateNode, ForceDetectorNode):
+        ros.add(cls(context=ros.context, parameter_overrides=sim_time))
+    ros.add(RockDetectorNode(context=ros.context, parameter_overrides=params(use_sim_time=True, hold_last_s=-1.0)))
     ros.add(PolicyNode(context=ros.context, parameter_overrides=params(
-        policy="builtin:scoop", trigger="on_input", use_sim_time=True)))
+        policy="builtin:scripted", trigger="on_input", use_sim_time=True)))
     probe = ros.node("probe")
-    joints = collect(probe, JointState, TOPICS["joint_states"], 300)
-    trajs = collect(probe, JointTrajectory, TOPICS["joint_trajectory"], 300)
-    end = run_one_episode(ros, probe)
-    assert end["steps"] == 128 and end["success"] is True
-    assert len(joints) >= 128 and len(trajs) >= 128
+    joints = collect(probe, JointState, TOPICS["joint_states"], 500)
+    trajs = collect(probe, JointTrajectory, TOPICS["joint_trajectory"], 500)
+    rocks = collect(probe, PoseStamped, TOPICS["rock_pose"], 500)
+    infos = collect(probe, CameraInfo, TOPICS["color_info"], __import__("rclpy").qos.qos_profile_sensor_data)
+    evs, poses = run_one_episode(probe, timeout=180.0)
+    steps, end = check_steps(evs, poses)
+    assert len(joints) >= 128 and len(trajs) >= 128 and len(infos) > 0
     assert list(trajs[0].joint_names) == list(JOINT_NAMES)
+    # the rock detector saw the rock where the sim's observation puts it
+    obs_at = {round(e["sim_time"], 3): (e["obs"], e["rock_in_bucket_true"]) for e in steps}
+    matched = [(msgs.msg_pose4(r), *obs_at[round(msgs.stamp_to_sec(r.header.stamp), 3)]) for r in rocks
+               if round(msgs.stamp_to_sec(r.header.stamp), 3) in obs_at]
+    assert len(matched) >= 100
+    err = np.abs([[d[0] - o[0], d[1] - o[1], d[3] - o[2]] for d, o, _ in matched])
+    assert err[:, :2].max() < 0.005, err.max(axis=0)
+    # pitch: exact for the stand-in; the scene's Δ-cube rock has no principal axis once it tumbles in the bucket
+    lying = np.array([not in_bucket for _, _, in_bucket in matched])
+    assert err[lying if renderer == "scene" else slice(None), 2].max() < 0.1, err.max(axis=0)
+    # the same oracle succeeds through the rig's chain as it does directly
+    assert end["success"] == direct_episode[-1]["success"]
 
 
-def test_policy_node_never_leaves_workspace_or_exceeds_step(ros):
+@pytest.mark.parametrize("integrate_from", ["target", "measured"])
+def test_policy_node_never_leaves_workspace_or_exceeds_step(ros, integrate_from):
+    """Fed NaN, inf, stale, wrong-frame and out-of-workspace inputs for 4 s at random, the node's targets
+    stay in the box and within one step of the reference (previous target, or an accepted bucket pose)."""
     from prpd_policy_node.policy_node import PolicyNode
 
     ros.add(PolicyNode(context=ros.context, parameter_overrides=params(
         policy="builtin:constant:1,-1,1,-1", trigger="timer", agent_dt=0.02, input_timeout=0.15,
-        integrate_from="target")))
+        integrate_from=integrate_from)))
     probe = ros.node("probe")
     pub_rock = probe.create_publisher(PoseStamped, TOPICS["rock_pose"], 10)
     pub_flag = probe.create_publisher(Bool, TOPICS["rock_in_bucket"], 10)
@@ -115,8 +179,12 @@ def test_policy_node_never_leaves_workspace_or_exceeds_step(ros):
     def now():
         return probe.get_clock().now()
 
+    fed_buckets = []  # every finite bucket pose sent in frame tray (the node may accept it)
+
     def feed(bucket=(0.0, 0.0, 0.1, 0.0), rock=(0.05, 0.0, 0.0, 0.0), frame="tray", age=0.0):
         stamp = (now() - __import__("rclpy").duration.Duration(seconds=age)).to_msg()
+        if frame == "tray" and np.all(np.isfinite(bucket)):
+            fed_buckets.append(np.array(bucket))
         pub_flag.publish(Bool(data=False))
         pub_rock.publish(msgs.pose4_msg(rock, stamp, frame))
         pub_bucket.publish(msgs.pose4_msg(bucket, stamp, frame))
@@ -155,7 +223,13 @@ def test_policy_node_never_leaves_workspace_or_exceeds_step(ros):
     poses = np.array([msgs.msg_pose4(t) for t in targets])
     assert len(poses) > 20
     assert all(WORKSPACE.contains(p) for p in poses), "a target left the workspace"
-    assert np.all(np.abs(np.diff(poses, axis=0)) <= AMAX), "a step above the limit"
+    if integrate_from == "target":
+        assert np.all(np.abs(np.diff(poses, axis=0)) <= AMAX), "a step above the limit"
+    else:  # each target is one step at most from a bucket pose that was fed (a hold repeats one)
+        fb = np.array(fed_buckets)
+        for p in poses:
+            assert np.any(np.all(np.abs(fb - p) <= AMAX + 1e-6, axis=1)), f"target {p} is a step above the limit"
+        assert len(np.unique(np.round(poses, 6), axis=0)) > 3  # it did move
     assert np.allclose(poses[n_before - 1:n_estop], poses[n_before - 1])  # held while inputs were stale
     reasons = " ".join(json.loads(s.data)["reason"] for s in status)
     assert "stale" in reasons and "not finite" in reasons and "frame" in reasons and "e-stop" in reasons

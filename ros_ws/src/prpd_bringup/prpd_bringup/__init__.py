@@ -1,0 +1,1 @@
+"""Launch files and parameter sets of the PRPD node system (see docs/ros.md)."""

@@ -1,0 +1,36 @@
+"""``prpd sim``: bad input is one line naming the bad value (exit 2), never a stack trace."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+PRPD = [sys.executable, "-m", "prpd_core.cli"]
+
+
+@pytest.mark.parametrize(("args", "named"), [
+    (["sim", "check", "--resolution", "200"], "200"),
+    (["sim", "check", "--resolution", "nan"], "nan"),
+    (["sim", "check", "--resolution", "4.9"], "4.9"),
+    (["sim", "demo", "--resolution", "50", "--device", "tpu0"], "tpu0"),
+    (["sim", "bench", "--resolutions", "70,abc", "--envs", "1"], "abc"),
+])
+def test_bad_input_is_one_line_naming_the_value(args, named):
+    proc = subprocess.run(PRPD + args, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if "error:" in line]
+    assert len(errors) == 1 and named in errors[0], proc.stderr
+
+
+def test_check_writes_numbers_with_bounds(tmp_path):
+    out = tmp_path / "check.json"
+    proc = subprocess.run([*PRPD, "sim", "check", "--resolution", "70", "--envs", "2", "--episodes", "0",
+                           "--json", str(out)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    report = json.loads(out.read_text())
+    assert report["checks"], report
+    for check in report["checks"]:
+        assert {"name", "value", "bound", "passed"} <= set(check), check
+        assert check["passed"], check

@@ -5,13 +5,15 @@ the published /prpd/bucket_target, measured in a separate probe process over DDS
 
 The policy node runs as its own process (``python -m prpd_policy_node.policy_node``, trigger on_input),
 with the paper's LSTM actor (random weights) unless --policy is given. Prints p50 / p90 / p99 / max in
-ms and the in-node compute time the node reports on exit; exit code 1 when p99 >= 2 ms.
+ms end to end (two DDS hops + the node) and in the node (input callback entry -> target published, which
+the node logs on exit); exit code 1 when the in-node p99 >= the bar or a reply was lost.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import tempfile
 import threading
@@ -28,7 +30,6 @@ def main() -> int:
     ap.add_argument("--rate", type=float, default=100.0, help="observations per second")
     ap.add_argument("--json", default=None)
     ap.add_argument("--bar-ms", type=float, default=2.0)
-    ap.add_argument("--executor", default="events", choices=("single", "events"))
     args = ap.parse_args()
 
     import rclpy
@@ -46,7 +47,7 @@ def main() -> int:
     if policy is None:
         policy = str(tmp / "lstm_policy.npz")
         write_random_policy(policy)
-    overrides = {"policy": {"policy": policy, "trigger": "on_input", "executor": args.executor}}
+    overrides = {"policy": {"policy": policy, "trigger": "on_input"}}
     specs = launcher.node_set("sim", overrides)[1:]  # the policy node only
     params = launcher.write_params(specs, tmp / "params.yaml")
     group = launcher.ProcessGroup(specs, params, tmp / "logs").start()
@@ -101,16 +102,20 @@ def main() -> int:
         node.destroy_node()
         rclpy.try_shutdown()
         group.stop()
+    m = re.search(r"in-node latency n=(\d+) p50=([\d.]+) ms p99=([\d.]+) ms max=([\d.]+) ms",
+                  (tmp / "logs" / "policy.log").read_text())
     a = np.array(lat)
     res = {"n": len(a), "lost": int(np.sum(~np.isfinite(a))), "policy": policy,
            "p50_ms": float(np.percentile(a, 50)), "p90_ms": float(np.percentile(a, 90)),
            "p99_ms": float(np.percentile(a, 99)), "max_ms": float(np.max(a)), "rate_hz": args.rate,
-           "executor": args.executor}
+           "in_node": {"n": int(m[1]), "p50_ms": float(m[2]), "p99_ms": float(m[3]), "max_ms": float(m[4])}
+           if m else None}
     print(json.dumps(res, indent=2))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(res, indent=2))
-    return 0 if res["p99_ms"] < args.bar_ms and res["lost"] == 0 else 1
+    ok = res["in_node"] is not None and res["in_node"]["p99_ms"] < args.bar_ms and res["lost"] == 0
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

@@ -6,10 +6,15 @@ import argparse
 import dataclasses
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import torch
 
 from prpd_core.errors import PrpdError
+
+if TYPE_CHECKING:
+    from prpd_core.rl.config import EnvSection
+    from prpd_core.rl.policy_file import LoadedPolicy
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,8 +35,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ev.add_argument("--episodes", type=int, default=100)
     ev.add_argument("--dr", choices=("nominal", "paper"), default="paper",
                     help="domain randomisation profile")
-    ev.add_argument("--backend", choices=("newton", "pybullet"), default=None,
-                    help="excavation physics backend (default: the one the policy was trained with)")
+    ev.add_argument("--backend", choices=("newton", "pybullet", "both"), default=None,
+                    help="excavation physics backend (default: the one the policy was trained with); 'both' "
+                    "evaluates on each engine with the same seeds and reports both (cross-engine gap)")
     ev.add_argument("--num-envs", type=int, default=0,
                     help="parallel environments (default min(episodes, 64))")
     ev.add_argument("--seed", type=int, default=12345)
@@ -57,8 +63,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from prpd_core.rl.config import EnvSection
-    from prpd_core.rl.envs import make_env_factory, task_layout
-    from prpd_core.rl.evaluate import run_episodes, wilson_interval
+    from prpd_core.rl.envs import task_layout
     from prpd_core.rl.policy_file import PolicyFileError, load_policy, read_policy_meta
 
     if args.episodes < 1:
@@ -70,32 +75,56 @@ def cmd_eval(args: argparse.Namespace) -> int:
     task = prov.get("task")
     if task not in ("excavation", "toy"):
         raise PolicyFileError(f"policy file {args.policy} names no known task (provenance.task = {task!r})")
+    if args.backend is not None and task != "excavation":
+        raise PrpdError(f"--backend applies to the excavation task only (this policy is for {task!r})")
     policy = load_policy(args.policy, expected_layout=task_layout(task))
     env_cfg = dict(prov.get("config", {}).get("env", {}))
     env_cfg.update(task=task, dr_profile=args.dr)
-    if args.backend is not None:
-        env_cfg["backend"] = args.backend
+    trained_on = env_cfg.get("backend", "newton")
+    backends = [None] if args.backend is None else ["newton", "pybullet"] if args.backend == "both" else [args.backend]
     known = {f.name for f in dataclasses.fields(EnvSection)}
-    env_section = EnvSection(**{k: v for k, v in env_cfg.items() if k in known})
-    env_section.validate()
+    results = []
+    for backend in backends:
+        if backend is not None:
+            env_cfg["backend"] = backend
+        env_section = EnvSection(**{k: v for k, v in env_cfg.items() if k in known})
+        env_section.validate()
+        results.append(_eval_one(args, policy, env_section, task))
+    record = results[0] if len(results) == 1 else {
+        "trained_on": trained_on, "by_backend": {r["backend"]: r for r in results},
+        "cross_engine_gap": results[0]["success_rate"] - results[1]["success_rate"]}
+    if len(results) > 1:
+        print(f"cross-engine gap (newton - pybullet): {record['cross_engine_gap']:+.3f}; trained on {trained_on}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(record, indent=2))
+    return 0
+
+
+def _eval_one(args: argparse.Namespace, policy: LoadedPolicy, env_section: EnvSection, task: str) -> dict:
+    """Evaluate on one environment configuration; prints one line and returns the JSON record."""
+    from prpd_core.rl.envs import make_env_factory
+    from prpd_core.rl.evaluate import run_episodes, wilson_interval
+
     num_envs = args.num_envs or min(args.episodes, 64)
     env = make_env_factory(env_section)(args.resolution, num_envs, args.seed)
 
     def act(obs: torch.Tensor) -> torch.Tensor:
         return torch.from_numpy(policy.act_batch(obs.cpu().numpy()))
 
-    successes, n = run_episodes(env, act, args.episodes, policy.reset)
+    try:
+        successes, n = run_episodes(env, act, args.episodes, policy.reset)
+    finally:
+        if hasattr(env, "close"):
+            env.close()
     lo, hi = wilson_interval(successes, n)
     line = (f"success {successes / n:.3f} ({successes}/{n}), 95% CI [{lo:.3f}, {hi:.3f}] at resolution "
             f"{args.resolution:g}, dr {args.dr}")
     if task == "excavation":
         line += f", backend {env_section.backend}"
     print(line)
-    if args.json:
-        Path(args.json).write_text(json.dumps({
-            "success_rate": successes / n, "successes": successes, "episodes": n, "ci95": [lo, hi],
-            "resolution": args.resolution, "dr": args.dr, "policy_sha256": policy.sha256,
-            "seed": args.seed, "task": task}, indent=2))
-    if hasattr(env, "close"):
-        env.close()
-    return 0
+    record = {"success_rate": successes / n, "successes": successes, "episodes": n, "ci95": [lo, hi],
+              "resolution": args.resolution, "dr": args.dr, "policy_sha256": policy.sha256, "seed": args.seed,
+              "task": task}
+    if task == "excavation":
+        record["backend"] = env_section.backend
+    return record

@@ -24,19 +24,13 @@ def declare(node: Node, params: dict[str, tuple[object, str]]) -> dict[str, obje
 
 def run(node_factory: Callable[[], Node], args: list[str] | None = None) -> int:
     """init / spin / clean shutdown. SIGINT and SIGTERM end the spin (rclpy's signal handlers); a bad
-    parameter (PrpdError while constructing) prints one line and exits 2. A node with the parameter
-    ``executor`` = ``events`` spins on rclpy's (experimental, C++) EventsExecutor instead of the
-    default single-threaded one: less latency per callback."""
+    parameter (PrpdError while constructing) prints one line and exits 2; ``close()`` (if the node has
+    one) runs before the node is destroyed."""
     rclpy.init(args=args)
     node = None
     try:
         node = node_factory()
-        executor = None
-        if node.has_parameter("executor") and node.get_parameter("executor").value == "events":
-            from rclpy.experimental import EventsExecutor
-
-            executor = EventsExecutor()
-        rclpy.spin(node, executor=executor)
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except PrpdError as exc:

@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
+from prpd_core.sim.scripted import ScriptedScoop
 
 
 @dataclass
@@ -30,16 +31,19 @@ class BenchRow:
 
 def bench_pair(resolution_mm: float, num_envs: int, steps: int, backend: str, device: str,
                budget_s: float) -> BenchRow:
-    """Time ``steps`` agent steps of random actions; skip (with a reason) when the budget would be exceeded."""
+    """Time ``steps`` agent steps of the scripted scoop (it digs under and lifts the rock, so the costly
+    rock-soil contacts and woken grains are in the timing); skip, with a reason, pairs that would exceed
+    ``budget_s``."""
     row = BenchRow(resolution_mm, num_envs)
     start = time.perf_counter()
     env = ExcavationVecEnv(EnvConfig(resolution_mm=resolution_mm, num_envs=num_envs, dr_profile="paper",
                                      backend=backend, device=device, seed=0, episode_steps=10**9))
     row.build_s = time.perf_counter() - start
     row.particles_per_env = float(np.mean([len(s.soil_positions) for s in env.scenes]))
-    rng = np.random.default_rng(0)
+    policy = ScriptedScoop(num_envs)
+    obs = env.get_observations().numpy()
     probe = time.perf_counter()
-    env.step(rng.uniform(-1, 1, (num_envs, 4)))  # warm-up, also the cost probe
+    obs = env.step(policy.act(obs))[0].numpy()  # warm-up, also the cost probe
     per_step = time.perf_counter() - probe
     if row.build_s + per_step * (steps + 1) > budget_s:
         row.skipped = (f"one step took {per_step:.2f} s: {steps} steps would exceed the {budget_s:.0f} s "
@@ -48,7 +52,7 @@ def bench_pair(resolution_mm: float, num_envs: int, steps: int, backend: str, de
         return row
     t0 = time.perf_counter()
     for _ in range(steps):
-        env.step(rng.uniform(-1, 1, (num_envs, 4)))
+        obs = env.step(policy.act(obs))[0].numpy()
     elapsed = time.perf_counter() - t0
     env.close()
     row.ms_per_step = elapsed / steps * 1e3

@@ -46,8 +46,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sub = sim.add_subparsers(dest="sim_command", metavar="SIM_COMMAND", required=True)
 
     bench = sub.add_parser("bench", help="wall time per agent step and per sample for each (Δ, envs) pair",
-                           description="Time random-action steps at each resolution and batch size; prints "
-                           "the paper-style per-sample table and ratios to the coarsest Δ.")
+                           description="Time scripted-scoop steps (digging and lifting the rock) at each resolution "
+                           "and batch size; prints the paper-style per-sample table and ratios to the "
+                           "coarsest Δ.")
     bench.add_argument("--resolutions", type=_float_list, default=[70, 60, 50, 40, 30, 20, 10],
                        help="comma-separated Δ in mm (default 70,...,10)")
     bench.add_argument("--envs", type=_int_list, default=[1, 16, 64], help="comma-separated batch sizes")

@@ -36,6 +36,9 @@ class PybulletSettings:
     """Mass of the constraint-driven bucket [kg] (light, so the constraint dominates)."""
     bucket_max_force: float = 2000.0
     """Force limit of the fixed constraint that drives the bucket [N]."""
+    drive_erp: float = 1.0
+    """Error reduction per substep of non-contact constraints, i.e. the bucket's drive (pybullet's default 0.2
+    lets the bucket trail its command by ~4 substeps of motion, 3 mm at full speed)."""
     bucket_load_limit: float = 30.0
     """Rock load [N] per axis above which the arm's torque limit holds the bucket back (x DR torque weight);
     the backend sets it to the Newton backend's ``BUCKET_LOAD_LIMIT``."""
@@ -114,7 +117,7 @@ class ExcavationWorld:
         c.resetSimulation()
         c.setGravity(0, 0, -9.81)
         c.setPhysicsEngineParameter(fixedTimeStep=cfg.timestep, numSolverIterations=cfg.solver_iterations,
-                                    numSubSteps=0, deterministicOverlappingPairs=1)
+                                    numSubSteps=0, deterministicOverlappingPairs=1, erp=cfg.drive_erp)
         self.scene = scene
         self._add_tray(scene)
         self._add_soil(scene)
@@ -227,7 +230,7 @@ class ExcavationWorld:
         if abs(dt - cfg.timestep) > 1e-12:
             c.setTimeStep(dt)
         increment = (np.asarray(target, dtype=np.float64) - self.bucket_pose) / n
-        for k in range(n):
+        for _ in range(n):
             inc = increment.copy()
             held = (self.load * inc[:3] < 0.0) & (np.abs(self.load) > self.load_limit)
             inc[:3][held] = 0.0
@@ -235,8 +238,9 @@ class ExcavationWorld:
             pose = self.bucket_pose
             c.changeConstraint(self.constraint, jointChildPivot=pose[:3].tolist(),
                                jointChildFrameOrientation=pitch_quat(pose[3]), maxForce=cfg.bucket_max_force)
-            if k == 0:  # start each segment at the commanded velocity (no lag behind the constraint)
-                c.resetBaseVelocity(self.bucket_body, (inc[:3] / dt).tolist(), [0.0, float(inc[3] / dt), 0.0])
+            # The commanded velocity every substep (as Newton writes the kinematic bucket's body_qd): contacts see
+            # it, and the constraint (error reduction ``drive_erp``) removes any offset from the pose.
+            c.resetBaseVelocity(self.bucket_body, (inc[:3] / dt).tolist(), [0.0, float(inc[3] / dt), 0.0])
             if self.force[0] or self.force[1] or self.force[2]:
                 pos, _ = c.getBasePositionAndOrientation(self.rock)
                 c.applyExternalForce(self.rock, -1, self.force, pos, p.WORLD_FRAME)

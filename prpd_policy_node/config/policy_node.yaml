@@ -8,7 +8,6 @@ prpd_policy:
     action_max: [0.02, 0.02, 0.02, 0.1]
     rock_limit: 0.5              # |rock x|, |rock y| above this [m]: outside the tray, rejected
     enabled: false               # wait for /prpd/enable
-    executor: single             # single | events
     integrate_from: measured     # measured (bucket pose + action, as the batched env) | target
 prpd_ur5e_bridge:
   ros__parameters:

@@ -45,7 +45,6 @@ class PolicyNode(Node):
                 "action_max": ([float(v) for v in ACTION_MAX], "per-step maxima [m, m, m, rad]"),
                 "rock_limit": (0.5, "|rock x|, |rock y| above this [m] are rejected as outside the tray"),
                 "enabled": (False, "start enabled (otherwise wait for /prpd/enable)"),
-                "executor": ("single", "single (SingleThreadedExecutor) or events (EventsExecutor, lower latency)"),
                 "integrate_from": ("measured", "measured (bucket pose + action, as the batched env) or target"),
             },
         )
@@ -74,7 +73,8 @@ class PolicyNode(Node):
         self.last_acted = -math.inf
         self.last_reason = ""
         self.steps = 0
-        self.compute_ms: list[float] = []
+        self.latency_ms: list[float] = []  # input callback entry -> target published (on_input)
+        self.t_input = time.perf_counter()
 
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_target = self.create_publisher(PoseStamped, TOPICS["bucket_target"], reliable)
@@ -95,6 +95,7 @@ class PolicyNode(Node):
 
     # --- inputs ------------------------------------------------------------------------------------
     def on_rock(self, msg: PoseStamped) -> None:
+        self.t_input = time.perf_counter()
         x, y, _, pitch = msgs.msg_pose4(msg)
         self.report_reject(
             self.safety.set_rock(msgs.stamp_to_sec(msg.header.stamp), msg.header.frame_id, x, y, pitch)
@@ -102,6 +103,7 @@ class PolicyNode(Node):
         self.maybe_act()
 
     def on_flag(self, msg: Bool) -> None:
+        self.t_input = time.perf_counter()
         # Bool has no header: receive time; on_input runs in the observations' own time.
         t = self.now()
         if self.on_input and self.safety.stamps:
@@ -111,6 +113,7 @@ class PolicyNode(Node):
         self.maybe_act()
 
     def on_bucket(self, msg: PoseStamped) -> None:
+        self.t_input = time.perf_counter()
         why = self.safety.set_bucket(
             msgs.stamp_to_sec(msg.header.stamp), msg.header.frame_id, msgs.msg_pose4(msg)
         )
@@ -170,7 +173,6 @@ class PolicyNode(Node):
             self.act()
 
     def act(self) -> None:
-        t0 = time.perf_counter()
         now = self.now()
         if self.on_input:  # lockstep: the observation's own time is "now"
             now = max(now, self.safety.stamps.get(BUCKET, now))
@@ -182,13 +184,23 @@ class PolicyNode(Node):
             self.flag_fresh = False
         self.pub_target.publish(msgs.pose4_msg(decision.target, msgs.sec_to_stamp(now)))
         self.steps += 1
-        self.compute_ms.append((time.perf_counter() - t0) * 1e3)
-        if len(self.compute_ms) > 10000:
-            del self.compute_ms[:5000]
+        if self.on_input:
+            self.latency_ms.append((time.perf_counter() - self.t_input) * 1e3)
+            if len(self.latency_ms) > 100_000:
+                del self.latency_ms[:50_000]
         if decision.hold:
             self.status("hold", decision.reason)
         elif self.last_reason != "ok":
             self.status("running", "ok")
+
+    def close(self) -> None:
+        """Log the in-node latency (last input received -> target published) at shutdown."""
+        if self.latency_ms:
+            a = np.asarray(self.latency_ms)
+            self.get_logger().info(
+                f"in-node latency n={len(a)} p50={np.percentile(a, 50):.3f} ms p99={np.percentile(a, 99):.3f} ms "
+                f"max={a.max():.3f} ms"
+            )
 
     def report_reject(self, why: str | None) -> None:
         if why is not None:

@@ -1,7 +1,8 @@
 """Benchmark (not a test): Newton and pybullet side by side at each Δ, and the camera renderer's frame time.
 
-Physics: wall time per agent step (0.1 s simulated) of random actions with the paper's DR, reported per
-sample (ms per env-step) at 1 and 16 environments, both engines in one run on the same machine. A pair
+Physics: wall time per agent step (0.1 s simulated) of the scripted scoop with the paper's DR
+(``prpd_core.sim.bench.bench_pair``), per sample (ms per env-step) at 1 and 16 environments, both engines
+in one run on the same machine. A pair
 whose first step predicts more than ``--budget-s`` is skipped and says so. Render: ms per frame of a
 generated scene at each Δ at 640x480 and 320x240 (the first frame of a scene builds its bodies; later
 frames of the same scene only move them, as in a running episode).
@@ -102,11 +103,12 @@ def main() -> int:
     parser.add_argument("--steps", type=int, default=10, help="timed agent steps per pair (default 10)")
     parser.add_argument("--budget-s", type=float, default=60.0, help="skip a pair predicted to exceed this")
     parser.add_argument("--frames", type=int, default=5, help="timed frames per scene and size")
+    parser.add_argument("--skip", choices=("physics", "render"), default=None, help="leave one part out")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     t0 = time.perf_counter()
-    physics = physics_rows(args.resolutions, args.envs, args.steps, args.budget_s)
-    render = render_rows(args.resolutions, args.frames)
+    physics = [] if args.skip == "physics" else physics_rows(args.resolutions, args.envs, args.steps, args.budget_s)
+    render = [] if args.skip == "render" else render_rows(args.resolutions, args.frames)
     table = markdown(physics, render)
     print(f"\n{platform.processor() or platform.machine()}, {time.perf_counter() - t0:.0f} s in all\n\n{table}")
     if args.json:

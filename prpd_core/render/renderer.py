@@ -20,6 +20,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from prpd_core.render.camera import CameraConfig
 from prpd_core.render.scene_state import SceneState
+from prpd_core.sim.scene import TABLE_HALF_WIDTH
 
 ROCK_RGB = (30, 60, 200)
 """Rock colour: saturated blue, inside the rock detector's default HSV range (H 100-130)."""
@@ -99,8 +100,8 @@ class CameraRenderer:
         cx, cy = s.tray_centre_xy
         wall_h = (s.ground_z - s.floor_z) + TRAY_WALL_ABOVE_GROUND
         zc = s.floor_z + wall_h / 2
-        boxes = [((cx, cy, s.floor_z - t), (half + 2 * t, half + 2 * t, t), TRAY_RGB),
-                 ((cx, cy, s.floor_z - 2 * t - 0.005), (1.0, 1.0, 0.005), TABLE_RGB)]
+        # The table the tray stands on doubles as the tray's floor (top at floor_z), as in both backends.
+        boxes = [((cx, cy, s.floor_z - t), (TABLE_HALF_WIDTH, TABLE_HALF_WIDTH, t), TABLE_RGB)]
         for sx, sy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             centre = (cx + sx * (half + t), cy + sy * (half + t), zc)
             extent = (t, half + 2 * t, wall_h / 2) if sx else (half + 2 * t, t, wall_h / 2)

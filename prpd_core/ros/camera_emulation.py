@@ -6,7 +6,8 @@ noise and bias; the true height and orientation), so the detector reproduces the
 was trained on and the DR is not lost on the way. Two renderers:
 
 - ``scene`` (default): ``prpd_core.render.CameraRenderer`` (pybullet TinyRenderer) draws the whole
-  scene: tray, soil particles, the rock's Δ-cubes, the bucket (which can hide the rock).
+  scene: tray, soil particles, the rock's Δ-cubes, the bucket (which can hide the rock). Soil and tray
+  move with the rock by the observation's x, y error, so the grains hide what they hide at the true pose.
 - ``standin``: ``prpd_core.ros.synthetic_camera`` (numpy ray caster) draws one ellipsoid on a soil plane
   below it, nothing else: a flat stand-in (length 1.2 x the rock's largest half extent, the rock's width,
   thickness 0.2 x its length) whose principal axis, and so the detector's pitch, is well defined.
@@ -82,7 +83,15 @@ class CameraEmulator:
             from prpd_core.render import SceneState
 
             state = SceneState.from_env(env, 0)
-            state = dataclasses.replace(state, rock_position=np.array([obs[0], obs[1], rock_z], dtype=float))
+            # Move the rock to its observed x, y and the soil and tray with it (the grains around the rock
+            # keep their places relative to it, so they hide the same parts of it); the bucket stays.
+            shift = np.array([obs[0] - state.rock_position[0], obs[1] - state.rock_position[1], 0.0])
+            state = dataclasses.replace(
+                state,
+                rock_position=state.rock_position + shift,
+                soil_positions=state.soil_positions + shift,
+                tray_centre_xy=state.tray_centre_xy + shift[:2],
+            )
             frame = self._scene.render(state)
             return frame.rgb, frame.depth_mm
         hx, hy, hz = (float(v) for v in rock_semi_axes(env))

@@ -79,6 +79,10 @@ def cmd_up(args: argparse.Namespace) -> int:
         default = launcher.REPO_CONFIGS / f"{args.target}.yaml"
         params = str(default) if default.is_file() else None
     overrides = {"policy": {"policy": _policy_arg(args.policy)}} if args.policy else {}
+    if not overrides:
+        base = launcher.load_params_file(params).get("prpd_policy", {}).get("ros__parameters", {})
+        if not base.get("policy"):
+            raise PrpdError(f"no policy for the '{args.target}' set: give --policy FILE")
     run_dir = Path(args.run_dir or f"runs/ros/up-{time.strftime('%Y%m%d-%H%M%S')}")
     return launcher.up(args.target, params, run_dir, overrides, duration=args.duration)
 

@@ -77,7 +77,7 @@ def test_depth_of_the_table_matches_the_plane():
     state = _one_cube()
     with CameraRenderer(RenderConfig(camera=camera)) as r:
         frame = r.render(state)
-    table_top = state.floor_z - 2 * 0.02  # below the tray's floor slab
+    table_top = state.floor_z  # the table the tray stands on is the tray's floor
     expected = (camera.pose_in_tray[2] - table_top) * 1e3
     corner = frame.depth_mm[2:10, 2:10].astype(float)  # image corner: the table outside the tray
     assert np.all(np.abs(corner - expected) <= 2.0), (corner.min(), corner.max(), expected)

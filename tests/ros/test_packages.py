@@ -85,12 +85,16 @@ def test_launch_files_match_the_launcher_sets():
 
 
 def yaml_files():
-    files = [*WS.glob("*/config/*.yaml")]
-    assert len(files) >= 6
+    files = [*WS.glob("*/config/*.yaml"), ROOT / "docker" / "rig.yaml"]
+    assert len(files) >= 7
     return files
 
 
-@pytest.mark.parametrize("path", yaml_files(), ids=lambda p: f"{p.parent.parent.name}/{p.name}")
+def _yaml_id(p: Path) -> str:
+    return f"{p.parent.name if p.parent.name == 'docker' else p.parent.parent.name}/{p.name}"
+
+
+@pytest.mark.parametrize("path", yaml_files(), ids=_yaml_id)
 def test_parameter_files_name_declared_parameters(ros, path):
     """Each node of the file is built with the file's values: unknown keys or bad values fail here."""
     data = launcher.load_params_file(path)

@@ -75,14 +75,14 @@ def train_policy(cfg, out_dir: Path) -> tuple[Path, dict]:
     result = Runner(cfg, out_dir, resume=resume).train()
     summary = json.loads(summary_file.read_text())
     print(f"[main] training {result.stop_reason}: {result.iterations} iterations, {result.samples:,} samples, "
-          f"{result.wall_s:.0f} s, final Δ {result.schedule.get('resolution', '?')}")
+          f"{result.wall_s:.0f} s, last Δ {result.schedule['ladder'][result.schedule['stage']]:g} mm")
     return result.policy_path, summary
 
 
 def cmd_main(args: argparse.Namespace) -> int:
     from prpd_core.rl.policy_file import read_policy_meta
     from prpd_core.rl.provenance import versions
-    from prpd_core.ros.trial_runner import format_table, run_eval
+    from prpd_core.ros.trial_runner import run_eval
 
     if args.trials < 1:
         raise PrpdError(f"--trials must be at least 1, got {args.trials}")
@@ -109,9 +109,7 @@ def cmd_main(args: argparse.Namespace) -> int:
     print(f"[main] evaluating {policy} through the ROS nodes: {args.trials} trials at Δ {resolution:g} mm, "
           f"DR {args.dr}, {args.chain} chain; bags -> {bags}")
     summary = run_eval(str(policy.resolve()), resolution, args.trials, bags, chain=args.chain,
-                       dr_profile=args.dr, seed=seed, log=lambda line: print(f"[eval] {line}"))
-    print()
-    print(format_table(summary))
+                       dr_profile=args.dr, seed=seed, log=print)
     print("\nbags:")
     for bag in summary["bags"]:
         print(f"  {bag}")

@@ -1,8 +1,10 @@
 # The embedded default of `prpd main` (`make run`): a short PRPD run on the 2-core CPU machine.
-# Ladder 70 -> 50 (ΔR = 20): the two cheapest rungs of configs/prpd_cpu.yaml, so the run shows the
-# resolution shift and the conservative transfer within its ~12-minute budget (64 envs x 128 steps =
-# 8,192 samples per iteration, ~12 s at Δ70 and ~14 s at Δ50 on this machine). It is far too short to
-# reach the paper's 0.95: `prpd train --config configs/prpd_cpu.yaml` is the full run.
+# Ladder 70 -> 50 (ΔR = 20), the two cheapest rungs of configs/prpd_cpu.yaml; 64 envs x 128 steps =
+# 8,192 samples per iteration, ~9 s at Δ70 on a quiet machine, so the 12-minute budget buys ~70
+# iterations (~0.6 M samples). That is far too few to learn the excavation (the full CPU run had not
+# left Δ70 after 1 M samples): expect ~0 % success and no shift; the job shows the pipeline end to end
+# (training, policy file, nodes, bags). `prpd train --config configs/prpd_cpu.yaml` is the full run, and
+# `prpd main --policy FILE` evaluates a trained policy instead.
 seed: 0
 torch_threads: 1
 env:

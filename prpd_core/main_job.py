@@ -74,8 +74,10 @@ def train_policy(cfg, out_dir: Path) -> tuple[Path, dict]:
           f"{cfg.schedule.max_wall_s:.0f} s")
     result = Runner(cfg, out_dir, resume=resume).train()
     summary = json.loads(summary_file.read_text())
+    ladder = result.schedule["ladder"]
+    last = ladder[min(result.schedule["stage"], len(ladder) - 1)]
     print(f"[main] training {result.stop_reason}: {result.iterations} iterations, {result.samples:,} samples, "
-          f"{result.wall_s:.0f} s, last Δ {result.schedule['ladder'][result.schedule['stage']]:g} mm")
+          f"{result.wall_s:.0f} s, last Δ {last:g} mm")
     return result.policy_path, summary
 
 

@@ -6,14 +6,14 @@ cannot run code; a truncated or damaged file raises ``PrpdError`` naming it.
 
 from __future__ import annotations
 
+import io
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import torch
 
+from prpd_core.atomic_file import write_atomic
 from prpd_core.errors import PrpdError
 
 FORMAT = "prpd-checkpoint-1"
@@ -22,20 +22,12 @@ FORMAT = "prpd-checkpoint-1"
 def save_checkpoint(path: str | Path, tensors: dict[str, Any], meta: dict) -> None:
     """Write ``{tensors..., "meta_json": json}`` via a temp file, fsync and rename (SIGKILL-safe)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     payload = dict(tensors)
     payload["format"] = FORMAT
     payload["meta_json"] = json.dumps(meta, sort_keys=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(payload, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    buf = io.BytesIO()
+    torch.save(payload, buf)
+    write_atomic(path, buf.getvalue())
 
 
 def load_checkpoint(path: str | Path) -> tuple[dict[str, Any], dict]:

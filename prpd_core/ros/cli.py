@@ -124,17 +124,9 @@ def main(argv: list[str] | None = None) -> int:
     """``python -m prpd_core.ros.cli up|eval ...``: the ``prpd ros`` group on its own."""
     import sys
 
-    parser = argparse.ArgumentParser(prog="prpd")
-    register(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(["ros", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return int(args.func(args) or 0)
-    except PrpdError as exc:
-        print(f"prpd: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("prpd: interrupted", file=sys.stderr)
-        return 130
+    from prpd_core.cli import main as prpd_main
+
+    return prpd_main(["ros", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":

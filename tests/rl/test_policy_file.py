@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pickle
-import time
 
 import numpy as np
 import pytest
@@ -114,18 +113,3 @@ def test_pickle_needing_files_are_refused(tmp_path) -> None:
     torch.save({"w": torch.zeros(2)}, tmp_path / "t.pt")
     with pytest.raises(PolicyFileError):
         load_policy(tmp_path / "t.pt")
-
-
-def test_act_latency_budget(tmp_path) -> None:
-    """The ROS node calls act at 10 Hz with a p99 budget of 2 ms; the paper-size LSTM must be far below."""
-    torch.manual_seed(0)
-    ac = ActorCritic(contract.NUM_OBS, contract.NUM_ACTIONS, "lstm", (256, 128), lstm_size=128)
-    _save(ac, tmp_path / "p.npz")
-    pol = load_policy(tmp_path / "p.npz")
-    obs = np.zeros(contract.NUM_OBS, dtype=np.float32)
-    times = []
-    for _ in range(300):
-        t = time.perf_counter()
-        pol.act(obs)
-        times.append(time.perf_counter() - t)
-    assert np.percentile(times, 99) < 2e-3

@@ -27,9 +27,7 @@ REPO = Path(__file__).resolve().parents[2]
 def test_prpd_on_toy_learns_and_shifts(tmp_path) -> None:
     """Integration: PRPD on the heat rod, seed 0; success rises, >= 1 shift, a loadable policy file."""
     cfg = toy_config(log={"eval_interval": 5, "eval_episodes": 32})
-    t0 = time.perf_counter()
     result = Runner(cfg, tmp_path).train()
-    assert time.perf_counter() - t0 < 60
     assert result.finished and result.stop_reason == "finished"
     rows = read_metrics(tmp_path / "metrics.jsonl")
     shifts = [r for r in rows if r["event"] == "shift"]

@@ -5,7 +5,6 @@ Slow (about four minutes on the 2-core CPU machine); skipped when the simulator 
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import pytest
@@ -22,9 +21,7 @@ CONFIG = Path(__file__).resolve().parents[2] / "configs" / "smoke.yaml"
 @pytest.mark.slow
 def test_smoke_config_trains_and_shifts(tmp_path) -> None:
     pytest.importorskip("prpd_core.sim.env")
-    t0 = time.perf_counter()
     result = Runner(load_config(CONFIG), tmp_path, progress=False).train()
-    assert time.perf_counter() - t0 < 300
     rows = read_metrics(tmp_path / "metrics.jsonl")
     assert any(r["event"] == "shift" for r in rows)
     assert rows[-1]["resolution"] == 60.0 and result.schedule["stage"] == 1

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import threading
 import time
 
 import numpy as np
@@ -59,6 +60,8 @@ class PolicyNode(Node):
         amax = np.asarray(p["action_max"], dtype=np.float64)
         if amax.shape != (4,) or not np.all(np.isfinite(amax)) or np.any(amax <= 0):
             raise PrpdError(f"action_max must be 4 positive numbers, got {list(p['action_max'])}")
+        self.step_lock = threading.Lock()
+        """Held while a target is computed and published, and while the e-stop is set: no target after it."""
         self.safety = SafetyFilter(
             SafetyConfig(
                 action_max=amax,
@@ -126,10 +129,12 @@ class PolicyNode(Node):
         self.maybe_act()
 
     def on_estop(self, msg: Bool) -> None:
-        if msg.data and not self.safety.estop:
+        with self.step_lock:
+            raised = msg.data and not self.safety.estop
+            self.safety.set_estop(bool(msg.data))
+        if raised:
             self.armed = False
             self.status("estop", "e-stop: holding, re-enable after release")
-        self.safety.set_estop(bool(msg.data))
 
     def on_enable(self, request, response):
         if not request.data:
@@ -176,13 +181,14 @@ class PolicyNode(Node):
         now = self.now()
         if self.on_input:  # lockstep: the observation's own time is "now"
             now = max(now, self.safety.stamps.get(BUCKET, now))
-        decision = self.safety.step(now, self.policy)
-        if decision.target is None:
-            return
-        if self.on_input:
-            self.last_acted = self.safety.stamps.get(BUCKET, now)
-            self.flag_fresh = False
-        self.pub_target.publish(msgs.pose4_msg(decision.target, msgs.sec_to_stamp(now)))
+        with self.step_lock:
+            decision = self.safety.step(now, self.policy)
+            if decision.target is None:
+                return
+            if self.on_input:
+                self.last_acted = self.safety.stamps.get(BUCKET, now)
+                self.flag_fresh = False
+            self.pub_target.publish(msgs.pose4_msg(decision.target, msgs.sec_to_stamp(now)))
         self.steps += 1
         if self.on_input:
             self.latency_ms.append((time.perf_counter() - self.t_input) * 1e3)

@@ -174,7 +174,7 @@ def test_policy_node_never_leaves_workspace_or_exceeds_step(ros, integrate_from)
     targets = collect(probe, PoseStamped, TOPICS["bucket_target"], 1000)
     status = collect(probe, String, TOPICS["policy_status"], 1000)
     assert wait_for(lambda: pub_bucket.get_subscription_count() > 0 and pub_rock.get_subscription_count() > 0
-                    and pub_flag.get_subscription_count() > 0)
+                    and pub_flag.get_subscription_count() > 0 and pub_estop.get_subscription_count() > 0)
 
     def now():
         return probe.get_clock().now()
@@ -216,6 +216,8 @@ def test_policy_node_never_leaves_workspace_or_exceeds_step(ros, integrate_from)
     n_before = len(targets)
     time.sleep(0.2)
     pub_estop.publish(Bool(data=True))
+    # the node reports the e-stop once it has processed it; targets already in flight may still land
+    assert wait_for(lambda: any(json.loads(m.data)["state"] == "estop" for m in status), timeout=5.0)
     time.sleep(0.2)
     n_estop = len(targets)
     time.sleep(0.3)

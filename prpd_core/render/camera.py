@@ -1,4 +1,4 @@
-"""Camera model: pinhole intrinsics (RealSense D435 colour presets), pose in ``tray``, OpenGL matrices.
+"""Camera model: intrinsics (``prpd_core.camera_model``), pose in ``tray``, OpenGL matrices.
 
 The pose is that of ``camera_color_optical_frame`` (z forward, x right, y down) in the tray frame, as 7
 numbers [x, y, z, qx, qy, qz, qw], the same convention as the rock detector's ``camera_in_tray``.
@@ -10,45 +10,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-FRAME_ID = "camera_color_optical_frame"
+from prpd_core.camera_model import D435_COLOR_640, OPTICAL_FRAME_ID, Intrinsics
 
-
-@dataclass(frozen=True)
-class CameraIntrinsics:
-    """Pinhole intrinsics without distortion (realsense publishes rectified colour)."""
-
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    width: int
-    height: int
-
-    def k(self) -> list[float]:
-        """Row-major 3x3 camera matrix K."""
-        return [self.fx, 0.0, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0]
-
-    def camera_info(self, frame_id: str = FRAME_ID) -> dict:
-        """sensor_msgs/CameraInfo-like dict (plumb_bob, zero distortion, P = [K | 0])."""
-        k = self.k()
-        return {"frame_id": frame_id, "width": self.width, "height": self.height, "distortion_model": "plumb_bob",
-                "D": [0.0] * 5, "K": k, "R": [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
-                "P": [k[0], 0.0, k[2], 0.0, 0.0, k[4], k[5], 0.0, 0.0, 0.0, 1.0, 0.0]}
-
-    def projection(self, near: float, far: float) -> np.ndarray:
-        """4x4 OpenGL projection whose image rows run top to bottom like the pixel v axis."""
-        w, h = self.width, self.height
-        return np.array([
-            [2 * self.fx / w, 0.0, 1 - 2 * self.cx / w, 0.0],
-            [0.0, 2 * self.fy / h, 2 * self.cy / h - 1, 0.0],
-            [0.0, 0.0, -(far + near) / (far - near), -2 * far * near / (far - near)],
-            [0.0, 0.0, -1.0, 0.0],
-        ])
-
-
-D435_COLOR_640 = CameraIntrinsics(fx=615.0, fy=615.0, cx=320.0, cy=240.0, width=640, height=480)
-D435_COLOR_320 = CameraIntrinsics(fx=307.5, fy=307.5, cx=160.0, cy=120.0, width=320, height=240)
-PRESETS = {"d435_640": D435_COLOR_640, "d435_320": D435_COLOR_320}
+FRAME_ID = OPTICAL_FRAME_ID
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -95,7 +59,7 @@ the tray floor hidden behind the 60 mm walls the further it tilts."""
 class CameraConfig:
     """Intrinsics + optical-frame pose in ``tray`` + depth range [m]."""
 
-    intrinsics: CameraIntrinsics = D435_COLOR_640
+    intrinsics: Intrinsics = D435_COLOR_640
     pose_in_tray: tuple[float, ...] = field(default=DEFAULT_POSE_IN_TRAY)
     near: float = 0.05
     far: float = 3.0

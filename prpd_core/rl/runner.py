@@ -206,7 +206,7 @@ class Runner:
         storage.clear()
         storage.hidden0 = None if self.hidden is None else (self.hidden[0].clone(), self.hidden[1].clone())
         t_sim = t_act = 0.0
-        succ_count, ep_count, reward_sum = 0, 0, 0.0
+        succ_count, ep_count, reward_sum, rocks_lost = 0, 0, 0.0, 0
         res_of_env = getattr(env, "resolution_of_env", None)
         by_res: dict[float, list[int]] = {}
         for _ in range(self.cfg.ppo.num_steps):
@@ -227,6 +227,7 @@ class Runner:
                 success = extras["success"].bool()
                 ended = dones if res_of_env is None else dones & (res_of_env == self.finest)
                 succ_count += int((success & ended).sum())
+                rocks_lost += int(extras.get("episode", {}).get("rock_lost", 0))
                 ep_count += int(ended.sum())
                 if res_of_env is not None:
                     for r in res_of_env.unique().tolist():
@@ -237,7 +238,7 @@ class Runner:
             self.obs, self.hidden = obs, _mask_hidden(next_hidden, dones)
         out: dict[str, Any] = {"time_sim_s": t_sim, "time_act_s": t_act, "episodes": ep_count,
                                "reward_per_step": reward_sum / self.cfg.ppo.num_steps,
-                               "success": succ_count / ep_count if ep_count else None}
+                               "success": succ_count / ep_count if ep_count else None, "rocks_lost": rocks_lost}
         for r, (s, n) in by_res.items():
             out[f"success_res_{r:g}"] = s / n if n else None
         return out

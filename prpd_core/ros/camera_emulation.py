@@ -20,15 +20,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from prpd_core.camera_model import PRESETS
 from prpd_core.errors import PrpdError
 from prpd_core.ros import synthetic_camera
-from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY, Intrinsics
+from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY
 
-PRESETS: dict[str, Intrinsics] = {
-    "d435_640": synthetic_camera.D435_640,
-    "d435_320": Intrinsics(fx=307.5, fy=307.5, cx=160.0, cy=120.0, width=320, height=240),
-}
-"""RealSense D435 colour intrinsics (640x480 and the same lens at 320x240)."""
 RENDERERS = ("scene", "standin")
 FLATNESS = 0.2
 """Thickness / length of the stand-in ellipsoid."""
@@ -68,10 +64,9 @@ class CameraEmulator:
         self.rng = np.random.default_rng(seed)
         self._scene = None
         if renderer == "scene":
-            from prpd_core.render import PRESETS as RENDER_PRESETS
             from prpd_core.render import CameraConfig, CameraRenderer, RenderConfig, RenderNoise
 
-            cam = CameraConfig(intrinsics=RENDER_PRESETS[preset], pose_in_tray=self.camera_in_tray)
+            cam = CameraConfig(intrinsics=self.intrinsics, pose_in_tray=self.camera_in_tray)
             self._scene = CameraRenderer(
                 RenderConfig(camera=cam, noise=RenderNoise(depth_noise_mm=self.depth_noise_mm), seed=seed)
             )

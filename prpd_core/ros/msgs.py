@@ -12,9 +12,9 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import String
 
+from prpd_core.camera_model import Intrinsics
 from prpd_core.errors import PrpdError
 from prpd_core.ros import geometry as g
-from prpd_core.ros.rock_detector import Intrinsics
 
 
 def stamp_to_sec(stamp: Time) -> float:

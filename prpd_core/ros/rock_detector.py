@@ -16,32 +16,12 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from prpd_core.camera_model import Intrinsics
 from prpd_core.errors import PrpdError
 from prpd_core.ros import geometry as g
 
 DEFAULT_CAMERA_IN_TRAY: tuple[float, ...] = (0.0, 0.0, 0.6, 1.0, 0.0, 0.0, 0.0)
 """camera_color_optical_frame in tray: 0.6 m above the centre looking straight down (Rx(pi))."""
-
-
-@dataclass(frozen=True)
-class Intrinsics:
-    """Pinhole intrinsics (camera_info K, no distortion: realsense publishes rectified colour)."""
-
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    width: int
-    height: int
-
-    @classmethod
-    def from_k(cls, k: Sequence[float], width: int, height: int) -> Intrinsics:
-        if len(k) != 9 or not all(math.isfinite(v) for v in k) or k[0] <= 0 or k[4] <= 0:
-            raise PrpdError(f"camera_info K {list(k)} is not a valid pinhole matrix")
-        return cls(float(k[0]), float(k[4]), float(k[2]), float(k[5]), int(width), int(height))
-
-    def k(self) -> list[float]:
-        return [self.fx, 0.0, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0]
 
 
 @dataclass

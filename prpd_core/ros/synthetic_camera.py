@@ -8,10 +8,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from prpd_core.camera_model import D435_COLOR_640, Intrinsics
 from prpd_core.ros import geometry as g
-from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY, Intrinsics
+from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY
 
-D435_640 = Intrinsics(fx=615.0, fy=615.0, cx=320.0, cy=240.0, width=640, height=480)
 ROCK_RGB = (30, 60, 200)
 SOIL_RGB = (140, 110, 70)
 
@@ -20,7 +20,7 @@ def render(
     rock_center: Sequence[float],
     rock_pitch: float,
     semi_axes: Sequence[float],
-    K: Intrinsics = D435_640,
+    K: Intrinsics = D435_COLOR_640,
     camera_in_tray: Sequence[float] = DEFAULT_CAMERA_IN_TRAY,
     rock_rgb=ROCK_RGB,
     soil_rgb=SOIL_RGB,

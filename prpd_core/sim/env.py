@@ -6,6 +6,7 @@ environments that finish are reset automatically (see docs/contract.md, "Batched
 
 from __future__ import annotations
 
+import logging
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -18,6 +19,7 @@ from prpd_core.sim.randomization import EpisodeParams, check_profile, sample_epi
 from prpd_core.sim.scene import BucketGeometry, Scene, check_resolution_mm, generate_scene
 
 BACKENDS = ("newton", "pybullet")
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -31,6 +33,7 @@ class EnvConfig:
     device: str = "cpu"
     seed: int = 0
     episode_steps: int = EPISODE_STEPS
+    reward_floor: float = task.REWARD_MIN
 
     def validated(self) -> EnvConfig:
         """Return self after checking every field, raising a one-line error naming a bad value."""
@@ -42,6 +45,8 @@ class EnvConfig:
             raise PrpdError(f"num_envs must be a positive integer, got {self.num_envs!r}")
         if not isinstance(self.episode_steps, int) or self.episode_steps < 1:
             raise PrpdError(f"episode_steps must be a positive integer, got {self.episode_steps!r}")
+        if not (isinstance(self.reward_floor, int | float) and -1.0 <= self.reward_floor <= 0.0):
+            raise PrpdError(f"reward_floor must be a number in [-1, 0] m, got {self.reward_floor!r}")
         check_device(self.device)
         return self
 
@@ -98,6 +103,9 @@ class ExcavationVecEnv:
         self.bucket_target = np.array([s.bucket_start for s in self.scenes], dtype=np.float32)
         self.episode_step = 0
         self._rock_half = np.array([s.rock_half_height for s in self.scenes])
+        self._rock_start_z = self.backend.rock_pose()[0][:, 2].copy()
+        self._lost_z = np.array([s.floor_z for s in self.scenes]) - task.LOST_DEPTH
+        self._lost = np.zeros(self.num_envs, dtype=bool)
         self._obs = self._observe()
         return self._obs
 
@@ -121,7 +129,9 @@ class ExcavationVecEnv:
         rock_pos, _ = self.backend.rock_pose()
         if not np.all(np.isfinite(rock_pos)):
             raise PrpdError("the physics produced a non-finite rock state; lower the time step")
-        rewards = torch.as_tensor(rock_pos[:, 2], dtype=torch.float32, device=self.device)
+        reward = task.reward(rock_pos[:, 2], self._rock_start_z, self.config.reward_floor)
+        rewards = torch.as_tensor(reward, dtype=torch.float32, device=self.device)
+        self._note_lost_rocks(rock_pos)
         done = self.episode_step >= self.max_episode_length
         dones = torch.full((self.num_envs,), done, dtype=torch.bool, device=self.device)
         extras: dict = {"time_outs": dones.clone()}
@@ -131,7 +141,8 @@ class ExcavationVecEnv:
                                 self.bucket)
             extras["success"] = torch.as_tensor(succ, device=self.device)
             extras["final_observation"] = self._observe()
-            extras["episode"] = {"success": float(succ.mean()), "final_rock_height": float(rock_pos[:, 2].mean())}
+            extras["episode"] = {"success": float(succ.mean()), "final_rock_height": float(rock_pos[:, 2].mean()),
+                                 "rock_lost": int(self._lost.sum())}
             self._obs = self.reset()
         else:
             extras["success"] = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
@@ -143,6 +154,15 @@ class ExcavationVecEnv:
         close = getattr(self.backend, "close", None)
         if close is not None:
             close()
+
+    def _note_lost_rocks(self, rock_pos: np.ndarray) -> None:
+        """Flag and log (once per episode) environments whose rock fell below the tray floor and the table."""
+        new = (rock_pos[:, 2] < self._lost_z) & ~self._lost
+        for i in np.flatnonzero(new):
+            log.warning("env %d: rock lost at step %d (Δ%g mm, rock at %s, bucket at %s)", i, self.episode_step,
+                        self.resolution_mm, np.round(rock_pos[i], 3).tolist(),
+                        np.round(self.backend.bucket_pose[i], 3).tolist())
+        self._lost |= new
 
     # ------------------------------------------------------------------ state
     def ground_truth(self) -> dict[str, np.ndarray]:

@@ -13,10 +13,11 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory
 
+from prpd_core.camera_model import D435_COLOR_640
 from prpd_core.contract import ACTION_MAX, WORKSPACE
 from prpd_core.ros import msgs
 from prpd_core.ros.kinematics import JOINT_NAMES, BucketKinematics
-from prpd_core.ros.synthetic_camera import D435_640, render
+from prpd_core.ros.synthetic_camera import render
 from prpd_core.ros.topics import TOPICS
 
 from .conftest import params, wait_for
@@ -283,7 +284,7 @@ def test_rock_detector_node_on_synthetic_images(ros):
         n = len(poses)
         for _ in range(20):  # best effort: repeat until one detection arrives
             stamp = probe.get_clock().now().to_msg()
-            pub_i.publish(msgs.camera_info_msg(D435_640, stamp))
+            pub_i.publish(msgs.camera_info_msg(D435_COLOR_640, stamp))
             pub_c.publish(msgs.rgb_image_msg(rgb, stamp))
             pub_d.publish(msgs.depth_image_msg(depth, stamp))
             if wait_for(lambda n=n: len(poses) > n, 0.5):

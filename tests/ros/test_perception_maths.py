@@ -5,11 +5,12 @@ import math
 import numpy as np
 import pytest
 
+from prpd_core.camera_model import D435_COLOR_640
 from prpd_core.errors import PrpdError
 from prpd_core.ros import geometry as g
 from prpd_core.ros.force_detector import ForceDetector
 from prpd_core.ros.rock_detector import RockDetector
-from prpd_core.ros.synthetic_camera import D435_640, render
+from prpd_core.ros.synthetic_camera import render
 
 SLAB = (0.045, 0.03, 0.006)  # a flat rock: the visible top surface carries its pitch
 
@@ -20,7 +21,7 @@ SLAB = (0.045, 0.03, 0.006)  # a flat rock: the visible top surface carries its 
 )
 def test_rock_detector_known_answers(center, pitch):
     rgb, depth = render(center, pitch, SLAB)
-    det = RockDetector().detect(rgb, depth, D435_640)
+    det = RockDetector().detect(rgb, depth, D435_COLOR_640)
     assert det is not None
     assert abs(det.x - center[0]) < 3e-3 and abs(det.y - center[1]) < 3e-3
     assert abs(det.pitch - pitch) < math.radians(2.0)
@@ -35,23 +36,23 @@ def test_rock_detector_tilted_camera_and_depth_noise():
     R = np.stack([x, y, z], axis=1)
     cam = [*eye, *g.matrix_to_quat(R)]
     rgb, depth = render((0.03, 0.02, 0.02), 0.3, SLAB, camera_in_tray=cam, depth_noise_mm=1.0)
-    det = RockDetector(camera_in_tray=cam).detect(rgb, depth, D435_640)
+    det = RockDetector(camera_in_tray=cam).detect(rgb, depth, D435_COLOR_640)
     assert abs(det.x - 0.03) < 4e-3 and abs(det.y - 0.02) < 6e-3
     assert abs(det.pitch - 0.3) < math.radians(4.0)
 
 
 def test_rock_detector_no_rock_and_bad_input():
     rgb, depth = render((0.0, 0.0, -1.0), 0.0, SLAB)  # buried: nothing of the rock colour in view
-    assert RockDetector().detect(rgb, depth, D435_640) is None
+    assert RockDetector().detect(rgb, depth, D435_COLOR_640) is None
     with pytest.raises(PrpdError):
-        RockDetector().detect(rgb[:10], depth, D435_640)
+        RockDetector().detect(rgb[:10], depth, D435_COLOR_640)
     with pytest.raises(PrpdError):
         RockDetector(hsv_low=(0, 0))
 
 
 def test_red_hue_wraps():
     rgb, depth = render((0.0, 0.0, 0.012), 0.0, SLAB, rock_rgb=(200, 20, 30))
-    det = RockDetector(hsv_low=(170, 120, 50), hsv_high=(10, 255, 255)).detect(rgb, depth, D435_640)
+    det = RockDetector(hsv_low=(170, 120, 50), hsv_high=(10, 255, 255)).detect(rgb, depth, D435_COLOR_640)
     assert det is not None and abs(det.x) < 3e-3
 
 

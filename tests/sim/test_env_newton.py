@@ -30,7 +30,8 @@ def test_short_physics_run_is_finite_and_follows_the_layout(res):
     expected = WORKSPACE.clamp((start["bucket_target"] + 5 * ACTION_MAX).astype(np.float32))
     assert np.allclose(truth["bucket_target"], expected, atol=1e-5)
     assert np.allclose(obs[:, 4:8].numpy(), truth["bucket_pose"], atol=1e-5)
-    assert np.allclose(rew.numpy(), truth["rock_pos"][:, 2])
+    # The reward is the rock's height above where it started this episode.
+    assert np.allclose(rew.numpy(), truth["rock_pos"][:, 2] - start["rock_pos"][:, 2], atol=1e-6)
 
 
 def test_auto_reset_at_episode_end_changes_the_rock():
@@ -94,3 +95,9 @@ def test_bad_config_is_a_one_line_error_naming_the_value(field, value, needle):
     with pytest.raises(PrpdError) as err:
         EnvConfig(**{field: value}).validated()
     assert needle in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("floor", [0.5, -2.0, float("nan"), "0"])
+def test_a_reward_floor_outside_minus_one_to_zero_is_refused(floor):
+    with pytest.raises(PrpdError, match="reward_floor"):
+        EnvConfig(reward_floor=floor).validated()

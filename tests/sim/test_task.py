@@ -74,3 +74,10 @@ def test_success_needs_rock_and_bucket_above_the_ground_and_rock_held():
 def test_rock_pitch_matches_scipy(angle):
     q = Rotation.from_euler("y", angle).as_quat()[None]
     assert task.rock_pitch(q)[0] == pytest.approx(angle, abs=1e-9)
+
+
+def test_reward_is_the_rise_above_the_start_height_bounded_below():
+    start = np.array([0.02, -0.01, 0.0])
+    rock_z = np.array([0.12, -0.01, -7.0])  # lifted 10 cm, at rest, fallen off the table
+    assert np.allclose(task.reward(rock_z, start), [0.10, 0.0, task.REWARD_MIN])
+    assert np.allclose(task.reward(rock_z, start, floor=0.0), [0.10, 0.0, 0.0])

@@ -55,7 +55,7 @@ policy:
   init_std: 1.0
 log:
   checkpoint_interval: 5   # an iteration costs 25-80 s: lose at most ~6 minutes to a kill
-  eval_interval: 20        # 100 episodes at Δ30 cost ~2 iterations' worth of simulation
+  eval_interval: 40        # 100 episodes at Δ30 cost ~6 iterations of Δ70 simulation: ~13 % of the wall time
   eval_episodes: 100
   eval_num_envs: 50
   tensorboard: true

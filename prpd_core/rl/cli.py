@@ -1,4 +1,4 @@
-"""``prpd train`` and ``prpd eval``: thin wrappers over the runner, the policy file and the evaluator."""
+"""``prpd train``, ``prpd eval``, ``prpd export``: thin wrappers over the runner, policy file and evaluator."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ if TYPE_CHECKING:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add the ``train`` and ``eval`` sub-commands."""
+    """Add the ``train``, ``eval`` and ``export`` sub-commands."""
     train = subparsers.add_parser("train", help="train a policy with PRPD / fixed-resolution PPO / Mix",
                                   description="Train as the config says; outputs go to --out.")
     train.add_argument("--config", required=True, help="YAML run config (see configs/)")
@@ -43,6 +43,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ev.add_argument("--seed", type=int, default=12345)
     ev.add_argument("--json", default=None, help="also write the result to this JSON file")
     ev.set_defaults(func=cmd_eval)
+
+    ex = subparsers.add_parser("export", help="policy file from a run's last checkpoint (a live or killed run)",
+                               description="Write the policy file of RUN/checkpoint.pt without touching the run: "
+                               "for evaluating a run that is still training, or one that was killed.")
+    ex.add_argument("--run", required=True, help="run directory holding checkpoint.pt")
+    ex.add_argument("--out", required=True, help="policy file to write (.npz)")
+    ex.set_defaults(func=cmd_export)
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from prpd_core.rl.runner import export_checkpoint
+
+    path = export_checkpoint(args.run, args.out)
+    print(f"policy {path} from {Path(args.run) / 'checkpoint.pt'}")
+    return 0
 
 
 def cmd_train(args: argparse.Namespace) -> int:

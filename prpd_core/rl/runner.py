@@ -23,7 +23,7 @@ import yaml
 from prpd_core import contract
 from prpd_core.errors import PrpdError
 from prpd_core.rl.checkpoint import load_checkpoint, save_checkpoint
-from prpd_core.rl.config import RunConfig
+from prpd_core.rl.config import RunConfig, config_from_dict
 from prpd_core.rl.envs import EnvFactory, VecEnv, make_env_factory, make_mix_env, task_layout
 from prpd_core.rl.evaluate import run_episodes
 from prpd_core.rl.learner import Learner
@@ -66,6 +66,44 @@ def default_action_max(cfg: RunConfig) -> list[float]:
     from prpd_core.toy import HeatRodConfig
 
     return [float(cfg.env.params.get("max_flux", HeatRodConfig.max_flux))]
+
+
+def write_policy_file(path: Path, ac: ActorCritic, cfg: RunConfig, scheduler: ResolutionScheduler, iteration: int,
+                      samples: int, elapsed_s: float, last_eval: float | None) -> None:
+    """The contract's policy file of an actor (critic weights dropped) with the run's provenance."""
+    state = {k: v for k, v in ac.state_dict().items() if not k.startswith("critic.")}
+    per_res = {str(h.resolution): h.last_success for h in scheduler.history}
+    provenance = {
+        "task": cfg.env.task, "mode": cfg.schedule.mode, "seed": cfg.seed,
+        "schedule": scheduler.state_dict(), "final_success_per_resolution": per_res,
+        "eval_success_finest": last_eval, "finest_resolution": cfg.schedule.resolutions()[-1],
+        "iterations": iteration, "samples": samples, "wall_s": round(elapsed_s, 3),
+        "config": cfg.to_dict(), "code_version": git_commit(), "versions": versions(),
+    }
+    save_policy(path, state, ac.architecture(), task_layout(cfg.env.task), default_action_max(cfg), provenance)
+
+
+def export_checkpoint(run_dir: str | Path, path: str | Path) -> Path:
+    """Write the policy file of ``run_dir``'s last checkpoint to ``path``, leaving the run untouched.
+
+    For a run that is still going or was killed: the checkpoint's actor, scheduler and counters, nothing
+    else is read or written (no environment is built).
+    """
+    ckpt = Path(run_dir) / CHECKPOINT
+    payload, meta = load_checkpoint(ckpt)
+    try:
+        cfg = config_from_dict(meta["config"])
+        pol = cfg.policy
+        layout = task_layout(cfg.env.task)
+        ac = ActorCritic(len(layout["observation"]), len(layout["action"]), pol.arch, tuple(pol.hidden),
+                         pol.lstm_size, pol.activation, pol.init_std)
+        ac.load_state_dict(payload["actor_critic"])
+        scheduler = ResolutionScheduler.from_state_dict(meta["scheduler"])
+        write_policy_file(Path(path), ac, cfg, scheduler, meta["iteration"], meta["samples"], meta["elapsed_s"],
+                          meta.get("last_eval"))
+    except (KeyError, RuntimeError, ValueError, TypeError) as exc:
+        raise PrpdError(f"checkpoint {ckpt} cannot be exported: {str(exc).splitlines()[0]}") from exc
+    return Path(path)
 
 
 class Runner:
@@ -183,17 +221,8 @@ class Runner:
 
     def write_policy(self, path: Path | None = None) -> Path:
         path = path or self.out_dir / POLICY
-        state = {k: v for k, v in self.ac.state_dict().items() if not k.startswith("critic.")}
-        per_res = {str(h.resolution): h.last_success for h in self.scheduler.history}
-        provenance = {
-            "task": self.cfg.env.task, "mode": self.cfg.schedule.mode, "seed": self.cfg.seed,
-            "schedule": self.scheduler.state_dict(), "final_success_per_resolution": per_res,
-            "eval_success_finest": self.last_eval, "finest_resolution": self.finest,
-            "iterations": self.iteration, "samples": self.samples, "wall_s": round(self.elapsed, 3),
-            "config": self.cfg.to_dict(), "code_version": git_commit(), "versions": versions(),
-        }
-        save_policy(path, state, self.ac.architecture(), self.layout, default_action_max(self.cfg),
-                    provenance)
+        write_policy_file(path, self.ac, self.cfg, self.scheduler, self.iteration, self.samples, self.elapsed,
+                          self.last_eval)
         return path
 
     # -- one iteration --------------------------------------------------------------------------

@@ -33,7 +33,7 @@ class EnvConfig:
     device: str = "cpu"
     seed: int = 0
     episode_steps: int = EPISODE_STEPS
-    reward_floor: float = task.REWARD_MIN
+    reward_floor: float = task.REWARD_FLOOR
 
     def validated(self) -> EnvConfig:
         """Return self after checking every field, raising a one-line error naming a bad value."""

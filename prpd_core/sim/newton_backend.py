@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from prpd_core.sim.scene import TABLE_HALF_WIDTH, BucketGeometry, Scene
+from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
 WORLD_SPACING = 1.0
 """Distance between neighbouring worlds [m] (far beyond any particle or bucket reach)."""
@@ -137,6 +137,24 @@ def _wake_rock_contacts(
         awake[contact_particle[c]] = 1
 
 
+@wp.kernel
+def _limit_rock_speed(rock_body: wp.array[wp.int32], body_qd: wp.array[wp.spatial_vector], max_rise: float,
+                      max_horizontal: float, max_spin: float):
+    """Clamp each rock's upward, horizontal and angular speed (``scene.RockSpeedLimit``)."""
+    b = rock_body[wp.tid()]
+    qd = body_qd[b]
+    v = wp.spatial_top(qd)
+    w = wp.spatial_bottom(qd)
+    h = wp.sqrt(v[0] * v[0] + v[1] * v[1])
+    k = 1.0
+    if h > max_horizontal:
+        k = max_horizontal / h
+    s = wp.length(w)
+    if s > max_spin:
+        w = w * (max_spin / s)
+    body_qd[b] = wp.spatial_vector(wp.vec3(v[0] * k, v[1] * k, wp.min(v[2], max_rise)), w)
+
+
 def settings_for(resolution_mm: float) -> SolverSettings:
     """Solver settings at resolution Δ.
 
@@ -212,6 +230,7 @@ class NewtonBackend:
         limits = np.array([BUCKET_LOAD_LIMIT * s.torque_weight for s in scenes], dtype=np.float32)
         with wp.ScopedDevice(self.device):
             self._bucket_body_wp = wp.array(self.bucket_bodies.astype(np.int32), dtype=wp.int32)
+            self._rock_body_wp = wp.array(self.rock_bodies.astype(np.int32), dtype=wp.int32)
             self._origin_wp = wp.array(self.origins.astype(np.float32), dtype=wp.vec3)
             self._body_env = wp.array(body_env, dtype=wp.int32)
             self._body_is_bucket = wp.array(is_bucket, dtype=wp.int32)
@@ -303,6 +322,9 @@ class NewtonBackend:
                 self.solver.step(self.state_0, self.state_1, self.control, contacts, dt,
                                  observables=self.observables)
                 self.state_0, self.state_1 = self.state_1, self.state_0
+                lim = ROCK_SPEED_LIMIT
+                wp.launch(_limit_rock_speed, dim=self.num_envs,
+                          inputs=[self._rock_body_wp, self.state_0.body_qd, lim.rise, lim.horizontal, lim.spin])
                 self._load.zero_()
                 wp.launch(_bucket_load, dim=contacts.rigid_contact_max,
                           inputs=[contacts.rigid_contact_count, contacts.rigid_contact_shape0,

@@ -17,7 +17,7 @@ import numpy as np
 import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
-from prpd_core.sim.scene import TABLE_HALF_WIDTH, BucketGeometry, Scene
+from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
 # Collision groups (bit masks): a pair collides when (group_a & mask_b) and (group_b & mask_a).
 SOIL, BUCKET, ROCK = 1, 2, 4
@@ -245,9 +245,24 @@ class ExcavationWorld:
                 pos, _ = c.getBasePositionAndOrientation(self.rock)
                 c.applyExternalForce(self.rock, -1, self.force, pos, p.WORLD_FRAME)
             c.stepSimulation()
+            self._limit_rock_speed()
             self.load = self._rock_load()
         if abs(dt - cfg.timestep) > 1e-12:
             c.setTimeStep(cfg.timestep)
+
+    def _limit_rock_speed(self) -> None:
+        """Clamp the rock's upward, horizontal and angular speed (``scene.RockSpeedLimit``, as in Newton)."""
+        lim = ROCK_SPEED_LIMIT
+        v, w = (np.asarray(a, dtype=np.float64) for a in self.client.getBaseVelocity(self.rock))
+        h, s = float(np.hypot(v[0], v[1])), float(np.linalg.norm(w))
+        if h <= lim.horizontal and v[2] <= lim.rise and s <= lim.spin:
+            return
+        if h > lim.horizontal:
+            v[:2] *= lim.horizontal / h
+        v[2] = min(v[2], lim.rise)
+        if s > lim.spin:
+            w *= lim.spin / s
+        self.client.resetBaseVelocity(self.rock, v.tolist(), w.tolist())
 
     def _rock_load(self) -> np.ndarray:
         """The rock's contact force on the bucket in the last substep (3,) [N], world axes."""

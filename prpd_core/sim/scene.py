@@ -24,6 +24,22 @@ and dropped lands on it instead of falling for ever."""
 BUCKET_START = np.array([-0.15, 0.0, 0.06, 0.0])
 """Nominal bucket start [x, y, z, pitch] in ``tray``: behind the rock, tines level, above the soil."""
 RESOLUTION_RANGE_MM = (5.0, 100.0)
+
+
+@dataclass(frozen=True)
+class RockSpeedLimit:
+    """Velocity bounds applied to the rock after every substep, in both engines (like PhysX's
+    max depenetration velocity). A rock squeezed between the kinematic bucket and the floor or sleeping
+    grains can be ejected by the contact solver at metres per second (measured: 2.4 m/s upwards, then off
+    the table); the bucket itself moves at most 0.2 m/s plus 0.12 m/s at the tine tips, so a rock it
+    carries or pushes stays far below these bounds. Falling is not limited."""
+
+    rise: float = 0.5          # upward speed [m/s]
+    horizontal: float = 0.75   # horizontal speed [m/s]
+    spin: float = 10.0         # angular speed [rad/s]
+
+
+ROCK_SPEED_LIMIT = RockSpeedLimit()
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]])
 
 

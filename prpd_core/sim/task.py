@@ -37,17 +37,17 @@ def rock_in_bucket(rock_pos: np.ndarray, bucket_pose: np.ndarray, rock_half_heig
     return on_tines & inside & resting
 
 
-REWARD_MIN = -0.1
-"""Default lower bound of the per-step reward [m]: about the tray's depth, the most a rock can legitimately
-drop below its start. A rock pushed off the table would otherwise drag one iteration's advantages to minus
-infinity. ``EnvConfig.reward_floor`` sets it per run (0: pushing the rock down costs nothing)."""
+REWARD_FLOOR = 0.0
+"""Default lower bound of the per-step reward [m]: pushing the rock below its start height costs nothing,
+so random contact is not punished before the policy has found a lift (docs/decisions.md measures why).
+``EnvConfig.reward_floor`` sets it per run, down to -1 m (e.g. -0.1 m, about the tray's depth)."""
 
 LOST_DEPTH = 0.05
 """A rock this far below the tray floor [m] has left the tray and the table: counted as lost."""
 
 
-def reward(rock_z: np.ndarray, start_z: np.ndarray, floor: float = REWARD_MIN) -> np.ndarray:
-    """The paper's r = h_rock, measured from the rock's height at the start of its episode, bounded below.
+def reward(rock_z: np.ndarray, start_z: np.ndarray, floor: float = REWARD_FLOOR) -> np.ndarray:
+    """The paper's r = h_rock, measured from the rock's height at the start of its episode, floored at ``floor``.
 
     The datum is the only change from the tray-frame height: ground bias, burial depth and rock size move the
     start height by about ±30 mm between episodes under the paper's DR, and the observation holds none of them,

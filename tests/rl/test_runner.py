@@ -174,3 +174,18 @@ def test_mix_fixed_and_constant_alpha_variants(tmp_path) -> None:
     Runner(const, tmp_path / "const").train()
     rows = read_metrics(tmp_path / "const" / "metrics.jsonl")
     assert rows[0]["alpha"] == 0.0 and rows[1]["alpha"] == pytest.approx(0.25) and rows[1]["kl_mixture"] > 0
+
+
+def test_export_writes_the_checkpoints_policy_without_touching_the_run(tmp_path) -> None:
+    from prpd_core.rl.runner import export_checkpoint
+
+    result = Runner(toy_config(schedule={"middle_target": 0.0, "max_iterations": 3}), tmp_path).train()
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    exported = load_policy(export_checkpoint(tmp_path, tmp_path / "exported" / "p.npz"), expected_layout=TOY_LAYOUT)
+    written = load_policy(result.policy_path, expected_layout=TOY_LAYOUT)
+    obs = torch.rand(5, 4).numpy()
+    assert (exported.act_batch(obs) == written.act_batch(obs)).all()
+    assert exported.metadata["iterations"] == 3 and exported.metadata["schedule"]["stage"] == 1
+    assert before == {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    with pytest.raises(PrpdError, match="no checkpoint"):
+        export_checkpoint(tmp_path / "empty", tmp_path / "q.npz")

@@ -30,8 +30,9 @@ def test_short_physics_run_is_finite_and_follows_the_layout(res):
     expected = WORKSPACE.clamp((start["bucket_target"] + 5 * ACTION_MAX).astype(np.float32))
     assert np.allclose(truth["bucket_target"], expected, atol=1e-5)
     assert np.allclose(obs[:, 4:8].numpy(), truth["bucket_pose"], atol=1e-5)
-    # The reward is the rock's height above where it started this episode.
-    assert np.allclose(rew.numpy(), truth["rock_pos"][:, 2] - start["rock_pos"][:, 2], atol=1e-6)
+    # The reward is the rock's height above where it started this episode, floored at 0.
+    rise = truth["rock_pos"][:, 2] - start["rock_pos"][:, 2]
+    assert np.allclose(rew.numpy(), np.maximum(rise, 0.0), atol=1e-6)
 
 
 def test_auto_reset_at_episode_end_changes_the_rock():

@@ -79,5 +79,5 @@ def test_rock_pitch_matches_scipy(angle):
 def test_reward_is_the_rise_above_the_start_height_bounded_below():
     start = np.array([0.02, -0.01, 0.0])
     rock_z = np.array([0.12, -0.01, -7.0])  # lifted 10 cm, at rest, fallen off the table
-    assert np.allclose(task.reward(rock_z, start), [0.10, 0.0, task.REWARD_MIN])
-    assert np.allclose(task.reward(rock_z, start, floor=0.0), [0.10, 0.0, 0.0])
+    assert np.allclose(task.reward(rock_z, start), [0.10, 0.0, 0.0])
+    assert np.allclose(task.reward(rock_z, start, floor=-0.1), [0.10, 0.0, -0.1])

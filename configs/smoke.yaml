@@ -1,35 +1,37 @@
-# Excavation smoke run: under five minutes on the 2-core CPU machine, shifts resolution at least once.
+# Excavation smoke run: under five minutes on the 2-core CPU machine; it learns a little and shifts once.
 # It exercises the whole pipeline (simulator, rollouts, PPO + Q, the shift with a frozen previous
-# policy, alpha and the KL term, checkpoints, the policy file); it is too short to learn excavation.
-# Measured (Newton, CPU, shared machine): Δ70 ~220 ms per step for 32 envs (~28 s per iteration of
-# 32 x 128 samples), Δ60 ~330 ms per step. middle_target 0.0 moves to Δ60 after the first iteration
-# (a random policy scores 0 % at Δ70); max_wall_s 200 leaves room for start-up and one overshooting
-# iteration within the five minutes.
+# policy, alpha and the KL term, checkpoints, the policy file) with the networks and PPO settings of
+# configs/prpd_cpu.yaml, which learn at Δ70 from the first iterations: in that run the reward per step
+# rose from ~0 to ~0.011 m and the first successes came by iteration 9-12 (64 envs, paper DR).
+# middle_target 0.015 (one success in 64 episodes) moves to Δ60 at the first iteration with a success;
+# shifting before any learning would make the frozen previous policy a random one, and the KL term
+# towards it slows learning at Δ60 (measured: reward per step stayed below 0.0012 over 11 iterations).
+# One iteration is 64 x 128 samples, ~8-10 s at Δ70 on an idle machine.
 seed: 0
 torch_threads: 1
 env:
   task: excavation
-  num_envs: 32
+  num_envs: 64
   dr_profile: paper
   backend: newton
   device: cpu
 schedule:
   mode: prpd
   ladder: [70, 60]
-  middle_target: 0.0
-  final_target: 0.25
+  middle_target: 0.015
+  final_target: 0.95
   max_iterations: 20
-  max_wall_s: 200
+  max_wall_s: 240
 ppo:
   num_steps: 128
-  num_epochs: 4
-  num_mini_batches: 4
-  learning_rate: 1.0e-3
+  num_epochs: 5
+  num_mini_batches: 8
+  learning_rate: 3.0e-4
 transfer:
-  q_hidden: [64, 64]
+  q_hidden: [128, 128]
 policy:
   arch: mlp
-  hidden: [64, 64]
+  hidden: [256, 128, 64]
 log:
   checkpoint_interval: 2
   eval_interval: 0

@@ -8,6 +8,12 @@ ratio as a lower bound. The paper reports 600 / 90 min = 6.7x on its GPU excavat
 
     .venv/bin/python bench/prpd_vs_fixed.py --task toy
     .venv/bin/python bench/prpd_vs_fixed.py --task excavation --fixed-budget-s 14400
+    .venv/bin/python bench/prpd_vs_fixed.py --from-runs runs/cpu runs/fixed30   # two runs made beforehand
+
+``--from-runs`` compares two finished (or stopped) ``prpd train`` runs from their ``metrics.jsonl``, e.g. the
+two arms run side by side, one per core. Time there is the sum of the iterations' own durations
+(simulation, update and evaluation), so a run paused with SIGSTOP is not charged for the pause; the
+wall clock including pauses is reported next to it.
 """
 
 from __future__ import annotations
@@ -52,6 +58,43 @@ def _run(cfg: RunConfig, out_dir: Path) -> dict:
                         "last_success": h["last_success"]} for h in result.schedule["history"]]}
 
 
+def _arm_from_metrics(run_dir: Path) -> dict:
+    """Target reached?, compute time, wall time and samples of one run, from its metrics.jsonl."""
+    from prpd_core.rl.metrics import read_metrics
+
+    rows = read_metrics(run_dir / "metrics.jsonl")
+    if not rows:
+        raise SystemExit(f"{run_dir}: no metrics.jsonl records")
+    done = next((i for i, r in enumerate(rows) if r["event"] == "done"), None)
+    upto = rows[: (done if done is not None else len(rows) - 1) + 1]
+    return {"run": str(run_dir), "mode": json.loads((run_dir / "run_info.json").read_text())["mode"],
+            "reached_target": done is not None, "iterations": len(upto),
+            "compute_s": round(sum(r["time_iteration_s"] for r in upto), 1),
+            "wall_s": round(upto[-1]["wall_s"], 1), "samples": upto[-1]["samples"],
+            "finest_success_last": upto[-1]["success"],
+            "stages": sorted({r["resolution"] for r in upto}, reverse=True)}
+
+
+def compare_runs(prpd_dir: Path, fixed_dir: Path) -> dict:
+    """The report of two existing runs; the ratio is a lower bound when the fixed run missed the target."""
+    prpd, fixed = _arm_from_metrics(prpd_dir), _arm_from_metrics(fixed_dir)
+    report = {"prpd": prpd, "fixed": fixed, "versions": versions()}
+    for arm in (prpd, fixed):
+        print(f"{arm['mode']:5s}: reached={arm['reached_target']} compute {arm['compute_s']:.0f} s "
+              f"(wall {arm['wall_s']:.0f} s), {arm['samples']:,} samples, {arm['iterations']} iterations, "
+              f"Δ {arm['stages']}, last training success {arm['finest_success_last']}")
+    if prpd["reached_target"]:
+        report["time_ratio_fixed_over_prpd"] = round(fixed["compute_s"] / prpd["compute_s"], 2)
+        report["sample_ratio_fixed_over_prpd"] = round(fixed["samples"] / max(prpd["samples"], 1), 2)
+        report["ratio_is_lower_bound"] = not fixed["reached_target"]
+        bound = "" if fixed["reached_target"] else " (lower bound: fixed has not reached the target)"
+        print(f"time ratio fixed / PRPD = {report['time_ratio_fixed_over_prpd']:.2f}x{bound}; sample ratio = "
+              f"{report['sample_ratio_fixed_over_prpd']:.2f}x (paper: 600 / 90 min = 6.7x)")
+    else:
+        print("PRPD has not reached the final target: no ratio")
+    return report
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", choices=("toy", "excavation"), default="toy")
@@ -68,7 +111,16 @@ def main(argv: list[str] | None = None) -> int:
                         help="wall budget of the fixed run (default: --fixed-budget-factor x PRPD's time)")
     parser.add_argument("--fixed-budget-factor", type=float, default=10.0)
     parser.add_argument("--out", default=None, help="default: runs/bench_prpd_vs_fixed_<task>")
+    parser.add_argument("--from-runs", nargs=2, metavar=("PRPD_RUN", "FIXED_RUN"), default=None,
+                        help="compare two existing run directories instead of training (see above)")
     args = parser.parse_args(argv)
+    if args.from_runs:
+        report = compare_runs(Path(args.from_runs[0]), Path(args.from_runs[1]))
+        out = Path(args.out or REPO / "runs" / "bench_prpd_vs_fixed_from_runs")
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "report.json").write_text(json.dumps(report, indent=2))
+        print(f"report: {out / 'report.json'}")
+        return 0
 
     cfg = load_config(args.config or DEFAULT_CONFIGS[args.task])
     ladder = [float(x) for x in args.ladder.split(",")] if args.ladder else (

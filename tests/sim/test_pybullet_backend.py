@@ -37,7 +37,8 @@ def test_short_physics_run_is_finite_and_follows_the_layout(res):
         assert obs.shape == (2, NUM_OBS) and torch.isfinite(obs).all() and not dones.any()
         expected = WORKSPACE.clamp((start["bucket_target"] + 4 * ACTION_MAX).astype(np.float32))
         assert np.allclose(truth["bucket_target"], expected, atol=1e-5)  # nothing in the way: no hold-back
-        assert np.allclose(rew.numpy(), truth["rock_pos"][:, 2])
+        rise = truth["rock_pos"][:, 2] - start["rock_pos"][:, 2]
+        assert np.allclose(rew.numpy(), np.maximum(rise, 0.0), atol=1e-6)  # the rock's rise, floored at 0
         # The constraint-driven body follows the commanded pose closely.
         assert np.abs(env.backend.bucket_actual() - truth["bucket_pose"]).max() < 2e-3
         soil = env.backend.soil_positions()

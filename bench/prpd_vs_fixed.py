@@ -12,8 +12,9 @@ ratio as a lower bound. The paper reports 600 / 90 min = 6.7x on its GPU excavat
 
 ``--from-runs`` compares two finished (or stopped) ``prpd train`` runs from their ``metrics.jsonl``, e.g. the
 two arms run side by side, one per core. Time there is the sum of the iterations' own durations
-(simulation, update and evaluation), so a run paused with SIGSTOP is not charged for the pause; the
-wall clock including pauses is reported next to it.
+(simulation, update and evaluation); an iteration without an evaluation that took over 5x the median of
+its rung is taken as paused (SIGSTOP, e.g. to free a core for another benchmark) and charged that median.
+The wall clock including pauses, and the seconds removed, are reported next to it.
 """
 
 from __future__ import annotations
@@ -58,6 +59,22 @@ def _run(cfg: RunConfig, out_dir: Path) -> dict:
                         "last_success": h["last_success"]} for h in result.schedule["history"]]}
 
 
+def iteration_times(rows: list[dict]) -> tuple[list[float], float]:
+    """Per-iteration compute seconds with pauses removed (see above), and the seconds removed."""
+    import statistics
+
+    medians = {res: statistics.median(r["time_iteration_s"] for r in rows if r["resolution"] == res)
+               for res in {r["resolution"] for r in rows}}
+    times, removed = [], 0.0
+    for r in rows:
+        t, m = r["time_iteration_s"], medians[r["resolution"]]
+        if r.get("eval_success_finest") is None and t > 5 * m:
+            removed += t - m
+            t = m
+        times.append(t)
+    return times, removed
+
+
 def _arm_from_metrics(run_dir: Path) -> dict:
     """Target reached?, compute time, wall time and samples of one run, from its metrics.jsonl."""
     from prpd_core.rl.metrics import read_metrics
@@ -67,12 +84,48 @@ def _arm_from_metrics(run_dir: Path) -> dict:
         raise SystemExit(f"{run_dir}: no metrics.jsonl records")
     done = next((i for i, r in enumerate(rows) if r["event"] == "done"), None)
     upto = rows[: (done if done is not None else len(rows) - 1) + 1]
+    times, paused = iteration_times(upto)
     return {"run": str(run_dir), "mode": json.loads((run_dir / "run_info.json").read_text())["mode"],
             "reached_target": done is not None, "iterations": len(upto),
-            "compute_s": round(sum(r["time_iteration_s"] for r in upto), 1),
+            "compute_s": round(sum(times), 1), "paused_s_removed": round(paused, 1),
             "wall_s": round(upto[-1]["wall_s"], 1), "samples": upto[-1]["samples"],
             "finest_success_last": upto[-1]["success"],
             "stages": sorted({r["resolution"] for r in upto}, reverse=True)}
+
+
+def plot_runs(prpd_dir: Path, fixed_dir: Path, path: Path) -> None:
+    """Success against compute time: PRPD's training success per rung and its finest-Δ evaluations, and the
+    fixed run's training success (which is at the finest Δ)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from prpd_core.rl.metrics import read_metrics
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for run_dir, label, colour in ((prpd_dir, "PRPD", "tab:blue"), (fixed_dir, "fixed", "tab:red")):
+        rows = read_metrics(run_dir / "metrics.jsonl")
+        t, clock = [], 0.0
+        for dt in iteration_times(rows)[0]:
+            clock += dt
+            t.append(clock / 60)
+        for res in sorted({r["resolution"] for r in rows}, reverse=True):
+            idx = [i for i, r in enumerate(rows) if r["resolution"] == res]
+            ax.plot([t[i] for i in idx], [rows[i]["success"] for i in idx], ".", ms=3, color=colour,
+                    alpha=0.35 + 0.65 * (res == min(r["resolution"] for r in rows)),
+                    label=f"{label} training success, Δ{res:g}")
+        ev = [(t[i], r["eval_success_finest"]) for i, r in enumerate(rows) if r.get("eval_success_finest") is not None]
+        if ev:
+            ax.plot(*zip(*ev, strict=True), "o-", color=colour, label=f"{label} evaluation at the finest Δ (100 ep.)")
+    ax.set_xlabel("compute time [min] (simulation + update + evaluation)")
+    ax.set_ylabel("success rate")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"plot: {path}")
 
 
 def compare_runs(prpd_dir: Path, fixed_dir: Path) -> dict:
@@ -81,7 +134,8 @@ def compare_runs(prpd_dir: Path, fixed_dir: Path) -> dict:
     report = {"prpd": prpd, "fixed": fixed, "versions": versions()}
     for arm in (prpd, fixed):
         print(f"{arm['mode']:5s}: reached={arm['reached_target']} compute {arm['compute_s']:.0f} s "
-              f"(wall {arm['wall_s']:.0f} s), {arm['samples']:,} samples, {arm['iterations']} iterations, "
+              f"(wall {arm['wall_s']:.0f} s, pauses removed {arm['paused_s_removed']:.0f} s), "
+              f"{arm['samples']:,} samples, {arm['iterations']} iterations, "
               f"Δ {arm['stages']}, last training success {arm['finest_success_last']}")
     if prpd["reached_target"]:
         report["time_ratio_fixed_over_prpd"] = round(fixed["compute_s"] / prpd["compute_s"], 2)
@@ -120,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         out.mkdir(parents=True, exist_ok=True)
         (out / "report.json").write_text(json.dumps(report, indent=2))
         print(f"report: {out / 'report.json'}")
+        plot_runs(Path(args.from_runs[0]), Path(args.from_runs[1]), out / "success_vs_time.png")
         return 0
 
     cfg = load_config(args.config or DEFAULT_CONFIGS[args.task])

@@ -36,6 +36,8 @@ from prpd_core.rl.runner import Runner  # noqa: E402
 DEFAULT_CONFIGS = {"toy": REPO / "configs" / "toy_smoke.yaml",
                    "excavation": REPO / "configs" / "prpd_cpu.yaml"}
 TOY_LADDER = [40.0, 20.0, 10.0]
+THRESHOLDS = (0.25, 0.5, 0.75, 0.9, 0.95)
+"""Training-success levels at the finest Δ whose first crossing ``--from-runs`` times for each arm."""
 
 
 def _variant(cfg: RunConfig, mode: str, max_wall_s: float) -> RunConfig:
@@ -85,7 +87,18 @@ def _arm_from_metrics(run_dir: Path) -> dict:
     done = next((i for i, r in enumerate(rows) if r["event"] == "done"), None)
     upto = rows[: (done if done is not None else len(rows) - 1) + 1]
     times, paused = iteration_times(upto)
-    return {"run": str(run_dir), "mode": json.loads((run_dir / "run_info.json").read_text())["mode"],
+    finest = min(r["resolution"] for r in rows)
+    clock, first_reach, first_eval = 0.0, {}, {}
+    for dt, r in zip(times, upto, strict=True):
+        clock += dt
+        for thr in THRESHOLDS:
+            if r["resolution"] == finest and (r["success"] or 0.0) >= thr and thr not in first_reach:
+                first_reach[thr] = {"compute_s": round(clock, 1), "samples": r["samples"]}
+            if (r.get("eval_success_finest") or 0.0) >= thr and thr not in first_eval:
+                first_eval[thr] = {"compute_s": round(clock, 1), "samples": r["samples"]}
+    return {"first_reach_at_finest": {f"{thr:g}": first_reach.get(thr) for thr in THRESHOLDS},
+            "first_eval_reach_at_finest": {f"{thr:g}": first_eval.get(thr) for thr in THRESHOLDS},
+            "run": str(run_dir), "mode": json.loads((run_dir / "run_info.json").read_text())["mode"],
             "reached_target": done is not None, "iterations": len(upto),
             "compute_s": round(sum(times), 1), "paused_s_removed": round(paused, 1),
             "wall_s": round(upto[-1]["wall_s"], 1), "samples": upto[-1]["samples"],
@@ -137,6 +150,17 @@ def compare_runs(prpd_dir: Path, fixed_dir: Path) -> dict:
               f"(wall {arm['wall_s']:.0f} s, pauses removed {arm['paused_s_removed']:.0f} s), "
               f"{arm['samples']:,} samples, {arm['iterations']} iterations, "
               f"Δ {arm['stages']}, last training success {arm['finest_success_last']}")
+    for thr in THRESHOLDS:
+        a, b = prpd["first_reach_at_finest"][f"{thr:g}"], fixed["first_reach_at_finest"][f"{thr:g}"]
+        if a:
+            fixed_part = (f"fixed {b['compute_s']:.0f} s / {b['samples']:,}" if b else
+                          f"fixed not within {fixed['compute_s']:.0f} s / {fixed['samples']:,}")
+            print(f"training success >= {thr:g} at the finest Δ first reached: PRPD {a['compute_s']:.0f} s / "
+                  f"{a['samples']:,} samples, {fixed_part}")
+        e = prpd["first_eval_reach_at_finest"][f"{thr:g}"]
+        if e:
+            print(f"  PRPD's evaluation at the finest Δ (100 deterministic episodes) >= {thr:g} first: "
+                  f"{e['compute_s']:.0f} s / {e['samples']:,} samples")
     if prpd["reached_target"]:
         report["time_ratio_fixed_over_prpd"] = round(fixed["compute_s"] / prpd["compute_s"], 2)
         report["sample_ratio_fixed_over_prpd"] = round(fixed["samples"] / max(prpd["samples"], 1), 2)

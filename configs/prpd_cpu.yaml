@@ -1,17 +1,18 @@
-# PRPD scaled for the 2-core CPU machine: a full run should reach its final target in about two hours.
+# PRPD scaled for the 2-core CPU machine.
 #
-# Ladder choice: 70 -> 50 -> 30 (ΔR = 20 mm), finest Δ30. Expected simulator cost with 64 envs
-# (to be re-measured by the lead): ~2-4 ms per sample at Δ70 and ~10 ms at Δ30; Δ20 and finer cost
-# several times more per sample (Newton at 64 envs: ~27 s per simulated second at Δ20, ~470 s at
-# Δ10), so any rung finer than 30 would use the whole two-hour budget on its own. One iteration is
-# 64 envs x 128 steps = 8,192 samples: ~25 s at Δ70, ~80 s at Δ30. Two hours therefore buy about
-# 150 iterations at Δ70 plus some 30 at Δ50 and 25 at Δ30 -- PRPD's point is exactly that most of the
-# learning happens where samples are cheap. ΔR = 20 is coarser than the paper's 10 (the paper found
-# 10 or less equally good, and coarse intervals up to ~1.5x more samples), but each rung costs a
-# fixed overhead of iterations to re-reach the target, and three rungs fit the budget better than five.
+# Ladder choice: 70 -> 50 -> 30 (ΔR = 20 mm), finest Δ30. Measured simulator cost with 64 envs
+# (docs/benchmarks.md): 1.00 ms per sample at Δ70, 1.10 at Δ50, 3.54 at Δ30, 12 at Δ20 (Δ10: one
+# step of 64 envs takes ~8 s), so any rung finer than 30 would use a two-hour budget on its own. One
+# iteration is 64 envs x 128 steps = 8,192 samples: 9-13 s at Δ70, 11-13 s at Δ50, 35-50 s at Δ30.
+# PRPD's point is that most of the learning happens where samples are cheap: the 2026-12-14 run spent
+# 129 iterations at Δ70 (1.06 M samples, 33 min) before reaching the middle target (docs/prpd.md).
+# ΔR = 20 is coarser than the paper's 10 (the paper found 10 or less equally good, and coarse
+# intervals up to ~1.5x more samples), but each rung costs a fixed overhead of iterations to re-reach
+# the target, and three rungs fit the budget better than five.
 # Middle target 0.9 (the paper's ablation: lower middle targets cost more samples later); final 0.95.
+# Reward: the simulator's default, the rock's rise above its start height floored at 0 (decisions.md).
 # Network: MLP (cheaper updates on CPU; set policy.arch: lstm for the paper's recurrent network).
-# K = 8 minibatches x 5 epochs of 1,024 samples: the update takes ~1 s against ~25-80 s of simulation.
+# K = 8 minibatches x 5 epochs of 1,024 samples: the update takes ~1 s against 9-50 s of simulation.
 seed: 0
 torch_threads: 1           # the simulator uses the other core
 env:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -62,7 +63,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def cmd_train(args: argparse.Namespace) -> int:
     from prpd_core.rl.config import load_config
-    from prpd_core.rl.runner import Runner
+    from prpd_core.rl.runner import CHECKPOINT, POLICY, Runner, export_checkpoint
 
     cfg = load_config(args.config)
     if args.seed is not None:
@@ -70,7 +71,14 @@ def cmd_train(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if not args.resume and (out / "checkpoint.pt").exists():
         raise PrpdError(f"{out} already holds a run (checkpoint.pt); use --resume or another --out")
-    result = Runner(cfg, out, resume=args.resume, progress=False if args.no_progress else None).train()
+    try:
+        result = Runner(cfg, out, resume=args.resume, progress=False if args.no_progress else None).train()
+    except KeyboardInterrupt:
+        if (out / CHECKPOINT).exists():  # the iteration in flight is dropped; the last checkpoint is whole
+            path = export_checkpoint(out, out / POLICY)
+            print(f"interrupted: {path} holds the policy of the last checkpoint; continue with --resume",
+                  file=sys.stderr)
+        raise
     print(f"{result.stop_reason}: {result.iterations} iterations, {result.samples:,} samples, "
           f"{result.wall_s:.1f} s; policy {result.policy_path}")
     return 0

@@ -89,6 +89,30 @@ def test_resume_restores_scheduler_state(tmp_path) -> None:
     assert result.iterations > meta["iteration"]
 
 
+def test_ctrl_c_leaves_the_last_checkpoints_policy_file(tmp_path) -> None:
+    """SIGINT (Ctrl-C) of `prpd train`: exit 130, policy.npz from the last checkpoint, resumable."""
+    cfg_path = tmp_path / "toy.yaml"
+    cfg_path.write_text(
+        "env: {task: toy, num_envs: 16}\n"
+        "schedule: {ladder: [40, 20], middle_target: 0.99, final_target: 0.99, max_iterations: 400}\n"
+        "ppo: {num_steps: 32, num_epochs: 1, num_mini_batches: 2}\n"
+        "policy: {hidden: [16]}\ntransfer: {q_hidden: [16]}\n"
+        "log: {checkpoint_interval: 2, tensorboard: false, progress: false}\n")
+    out = tmp_path / "run"
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    argv = [sys.executable, "-m", "prpd_core.cli", "train", "--config", str(cfg_path), "--out", str(out)]
+    proc = subprocess.Popen(argv, env=env, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out / "checkpoint.pt").exists():
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "continue with --resume" in err, err
+    _, meta = load_checkpoint(out / "checkpoint.pt")
+    policy = load_policy(out / "policy.npz", expected_layout=TOY_LAYOUT)
+    assert policy.metadata["iterations"] == meta["iteration"]
+
+
 def test_resume_after_sigkill(tmp_path) -> None:
     """A real SIGKILL of `prpd train` mid-run; `--resume` continues from the checkpoint."""
     cfg_path = tmp_path / "toy.yaml"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import signal
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -61,6 +62,10 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     from prpd_core.rl.config import load_config
     from prpd_core.rl.runner import CHECKPOINT, POLICY, Runner, export_checkpoint
@@ -71,6 +76,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if not args.resume and (out / "checkpoint.pt").exists():
         raise PrpdError(f"{out} already holds a run (checkpoint.pt); use --resume or another --out")
+    signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops a background run (which ignores SIGINT) cleanly too
     try:
         result = Runner(cfg, out, resume=args.resume, progress=False if args.no_progress else None).train()
     except KeyboardInterrupt:

@@ -89,8 +89,9 @@ def test_resume_restores_scheduler_state(tmp_path) -> None:
     assert result.iterations > meta["iteration"]
 
 
-def test_ctrl_c_leaves_the_last_checkpoints_policy_file(tmp_path) -> None:
-    """SIGINT (Ctrl-C) of `prpd train`: exit 130, policy.npz from the last checkpoint, resumable."""
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_leaves_the_last_checkpoints_policy_file(tmp_path, sig) -> None:
+    """SIGINT (Ctrl-C) or SIGTERM of `prpd train`: exit 130, policy.npz from the last checkpoint, resumable."""
     cfg_path = tmp_path / "toy.yaml"
     cfg_path.write_text(
         "env: {task: toy, num_envs: 16}\n"
@@ -105,7 +106,7 @@ def test_ctrl_c_leaves_the_last_checkpoints_policy_file(tmp_path) -> None:
     deadline = time.time() + 60
     while time.time() < deadline and not (out / "checkpoint.pt").exists():
         time.sleep(0.1)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "continue with --resume" in err, err
     _, meta = load_checkpoint(out / "checkpoint.pt")

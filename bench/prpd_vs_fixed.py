@@ -123,10 +123,11 @@ def plot_runs(prpd_dir: Path, fixed_dir: Path, path: Path) -> None:
         for dt in iteration_times(rows)[0]:
             clock += dt
             t.append(clock / 60)
-        for res in sorted({r["resolution"] for r in rows}, reverse=True):
+        rungs = sorted({r["resolution"] for r in rows}, reverse=True)
+        for res in rungs:
             idx = [i for i, r in enumerate(rows) if r["resolution"] == res]
             ax.plot([t[i] for i in idx], [rows[i]["success"] for i in idx], ".", ms=3, color=colour,
-                    alpha=0.35 + 0.65 * (res == min(r["resolution"] for r in rows)),
+                    alpha=0.35 + 0.65 * (res == rungs[-1]),
                     label=f"{label} training success, Δ{res:g}")
         ev = [(t[i], r["eval_success_finest"]) for i, r in enumerate(rows) if r.get("eval_success_finest") is not None]
         if ev:

@@ -12,8 +12,6 @@ import numpy as np
 
 from prpd_core.camera_model import D435_COLOR_640, OPTICAL_FRAME_ID, Intrinsics
 
-FRAME_ID = OPTICAL_FRAME_ID
-
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (x, y, z, w)."""
@@ -63,7 +61,7 @@ class CameraConfig:
     pose_in_tray: tuple[float, ...] = field(default=DEFAULT_POSE_IN_TRAY)
     near: float = 0.05
     far: float = 3.0
-    frame_id: str = FRAME_ID
+    frame_id: str = OPTICAL_FRAME_ID
 
     def matrix(self) -> np.ndarray:
         """4x4 transform optical frame -> tray."""

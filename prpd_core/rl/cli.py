@@ -74,7 +74,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     if args.seed is not None:
         cfg = dataclasses.replace(cfg, seed=args.seed)
     out = Path(args.out)
-    if not args.resume and (out / "checkpoint.pt").exists():
+    if not args.resume and (out / CHECKPOINT).exists():
         raise PrpdError(f"{out} already holds a run (checkpoint.pt); use --resume or another --out")
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops a background run (which ignores SIGINT) cleanly too
     try:

@@ -68,6 +68,13 @@ def default_action_max(cfg: RunConfig) -> list[float]:
     return [float(cfg.env.params.get("max_flux", HeatRodConfig.max_flux))]
 
 
+def build_actor_critic(cfg: RunConfig, num_obs: int, num_actions: int) -> ActorCritic:
+    """The actor-critic the config's ``policy`` section describes."""
+    pol = cfg.policy
+    return ActorCritic(num_obs, num_actions, pol.arch, tuple(pol.hidden), pol.lstm_size, pol.activation,
+                       pol.init_std)
+
+
 def write_policy_file(path: Path, ac: ActorCritic, cfg: RunConfig, scheduler: ResolutionScheduler, iteration: int,
                       samples: int, elapsed_s: float, last_eval: float | None) -> None:
     """The contract's policy file of an actor (critic weights dropped) with the run's provenance."""
@@ -93,10 +100,8 @@ def export_checkpoint(run_dir: str | Path, path: str | Path) -> Path:
     payload, meta = load_checkpoint(ckpt)
     try:
         cfg = config_from_dict(meta["config"])
-        pol = cfg.policy
         layout = task_layout(cfg.env.task)
-        ac = ActorCritic(len(layout["observation"]), len(layout["action"]), pol.arch, tuple(pol.hidden),
-                         pol.lstm_size, pol.activation, pol.init_std)
+        ac = build_actor_critic(cfg, len(layout["observation"]), len(layout["action"]))
         ac.load_state_dict(payload["actor_critic"])
         scheduler = ResolutionScheduler.from_state_dict(meta["scheduler"])
         write_policy_file(Path(path), ac, cfg, scheduler, meta["iteration"], meta["samples"], meta["elapsed_s"],
@@ -132,10 +137,8 @@ class Runner:
         self.prev_hidden: Hidden = None
         probe = self._build_env(self.scheduler.resolution, seed=cfg.seed)
         self.num_obs, self.num_actions = probe.num_obs, probe.num_actions
-        pol = cfg.policy
-        self.ac = ActorCritic(self.num_obs, self.num_actions, pol.arch, tuple(pol.hidden), pol.lstm_size,
-                              pol.activation, pol.init_std)
-        self.q_net = QNetwork(self.num_obs, self.num_actions, tuple(cfg.transfer.q_hidden), pol.activation)
+        self.ac = build_actor_critic(cfg, self.num_obs, self.num_actions)
+        self.q_net = QNetwork(self.num_obs, self.num_actions, tuple(cfg.transfer.q_hidden), cfg.policy.activation)
         self.learner = Learner(self.ac, self.q_net, cfg.ppo, cfg.transfer, seed=cfg.seed)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         resume_iteration = self._resume() if resume else None

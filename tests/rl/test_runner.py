@@ -89,16 +89,22 @@ def test_resume_restores_scheduler_state(tmp_path) -> None:
     assert result.iterations > meta["iteration"]
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_ctrl_c_leaves_the_last_checkpoints_policy_file(tmp_path, sig) -> None:
-    """SIGINT (Ctrl-C) or SIGTERM of `prpd train`: exit 130, policy.npz from the last checkpoint, resumable."""
-    cfg_path = tmp_path / "toy.yaml"
-    cfg_path.write_text(
+def _long_toy_config(tmp_path: Path) -> Path:
+    """A tiny toy run that would go on for 400 iterations, checkpointing every 2: for killing mid-run."""
+    path = tmp_path / "toy.yaml"
+    path.write_text(
         "env: {task: toy, num_envs: 16}\n"
         "schedule: {ladder: [40, 20], middle_target: 0.99, final_target: 0.99, max_iterations: 400}\n"
         "ppo: {num_steps: 32, num_epochs: 1, num_mini_batches: 2}\n"
         "policy: {hidden: [16]}\ntransfer: {q_hidden: [16]}\n"
         "log: {checkpoint_interval: 2, tensorboard: false, progress: false}\n")
+    return path
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_leaves_the_last_checkpoints_policy_file(tmp_path, sig) -> None:
+    """SIGINT (Ctrl-C) or SIGTERM of `prpd train`: exit 130, policy.npz from the last checkpoint, resumable."""
+    cfg_path = _long_toy_config(tmp_path)
     out = tmp_path / "run"
     env = dict(os.environ, PYTHONPATH=str(REPO))
     argv = [sys.executable, "-m", "prpd_core.cli", "train", "--config", str(cfg_path), "--out", str(out)]
@@ -116,13 +122,7 @@ def test_ctrl_c_leaves_the_last_checkpoints_policy_file(tmp_path, sig) -> None:
 
 def test_resume_after_sigkill(tmp_path) -> None:
     """A real SIGKILL of `prpd train` mid-run; `--resume` continues from the checkpoint."""
-    cfg_path = tmp_path / "toy.yaml"
-    cfg_path.write_text(
-        "env: {task: toy, num_envs: 16}\n"
-        "schedule: {ladder: [40, 20], middle_target: 0.99, final_target: 0.99, max_iterations: 400}\n"
-        "ppo: {num_steps: 32, num_epochs: 1, num_mini_batches: 2}\n"
-        "policy: {hidden: [16]}\ntransfer: {q_hidden: [16]}\n"
-        "log: {checkpoint_interval: 2, tensorboard: false, progress: false}\n")
+    cfg_path = _long_toy_config(tmp_path)
     out = tmp_path / "run"
     script = ("import sys; from prpd_core.rl import cli; import argparse; p = argparse.ArgumentParser(); "
               "s = p.add_subparsers(); cli.register(s); a = p.parse_args(sys.argv[1:]); a.func(a)")

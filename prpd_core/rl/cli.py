@@ -25,7 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                   description="Train as the config says; outputs go to --out.")
     train.add_argument("--config", required=True, help="YAML run config (see configs/)")
     train.add_argument("--out", required=True, help="run directory (metrics, checkpoints, policy file)")
-    train.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
+    train.add_argument("--resume", action="store_true",
+                       help="continue from OUT/checkpoint.pt; the config may differ only in the budget "
+                            "(schedule.max_iterations, schedule.max_wall_s)")
     train.add_argument("--seed", type=int, default=None, help="override the config's seed")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(func=cmd_train)

@@ -36,6 +36,25 @@ from prpd_core.rl.storage import RolloutStorage
 
 CHECKPOINT = "checkpoint.pt"
 POLICY = "policy.npz"
+BUDGET_KEYS = ("max_iterations", "max_wall_s")
+"""``schedule`` keys a resumed run may change: they bound the run, they do not change what it learns."""
+
+
+def _without_budget(config: dict) -> dict:
+    schedule = {k: v for k, v in config.get("schedule", {}).items() if k not in BUDGET_KEYS}
+    return {**config, "schedule": schedule}
+
+
+def _differing_keys(a: dict, b: dict, prefix: str = "") -> list[str]:
+    """Dotted paths of the entries that differ between two nested config dicts."""
+    keys = []
+    for k in sorted(set(a) | set(b)):
+        va, vb = a.get(k), b.get(k)
+        if isinstance(va, dict) and isinstance(vb, dict):
+            keys += _differing_keys(va, vb, f"{prefix}{k}.")
+        elif va != vb:
+            keys.append(f"{prefix}{k}")
+    return keys
 
 
 @dataclass
@@ -141,6 +160,7 @@ class Runner:
         self.q_net = QNetwork(self.num_obs, self.num_actions, tuple(cfg.transfer.q_hidden), cfg.policy.activation)
         self.learner = Learner(self.ac, self.q_net, cfg.ppo, cfg.transfer, seed=cfg.seed)
         self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.budget_change: dict[str, list] = {}
         resume_iteration = self._resume() if resume else None
         if resume_iteration is None:
             self.env, self.env_resolution = probe, self.scheduler.resolution
@@ -178,8 +198,11 @@ class Runner:
         info_path = self.out_dir / "run_info.json"
         info = json.loads(info_path.read_text()) if resumed and info_path.exists() else {"starts": []}
         info.update({"seed": self.cfg.seed, "task": self.cfg.env.task, "mode": self.cfg.schedule.mode})
-        info["starts"].append({"time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                               "iteration": self.iteration, "versions": versions()})
+        start = {"time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "iteration": self.iteration,
+                 "versions": versions()}
+        if self.budget_change:
+            start["budget_change"] = self.budget_change
+        info["starts"].append(start)
         info_path.write_text(json.dumps(info, indent=2))
 
     def _checkpoint_meta(self) -> dict:
@@ -202,8 +225,13 @@ class Runner:
 
     def _resume(self) -> int:
         payload, meta = load_checkpoint(self.out_dir / CHECKPOINT)
-        if meta.get("config") != self.cfg.to_dict():
-            raise PrpdError(f"--resume: the config differs from the one {self.out_dir / CHECKPOINT} used")
+        saved, current = meta.get("config") or {}, self.cfg.to_dict()
+        differing = _differing_keys(_without_budget(saved), _without_budget(current))
+        if differing:
+            raise PrpdError(f"--resume: the config differs from the one {self.out_dir / CHECKPOINT} used in "
+                            f"{', '.join(differing)}; only schedule.{' and schedule.'.join(BUDGET_KEYS)} may change")
+        self.budget_change = {k: [saved["schedule"].get(k), current["schedule"][k]] for k in BUDGET_KEYS
+                              if saved["schedule"].get(k) != current["schedule"][k]}
         try:
             self.ac.load_state_dict(payload["actor_critic"])
             self.q_net.load_state_dict(payload["q_net"])

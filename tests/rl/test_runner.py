@@ -150,14 +150,25 @@ def test_resume_after_sigkill(tmp_path) -> None:
 def test_resume_refuses_corrupt_checkpoint_and_other_config(tmp_path) -> None:
     cfg = toy_config(schedule={"max_iterations": 2})
     Runner(cfg, tmp_path).train()
-    with pytest.raises(PrpdError, match="config differs"):
-        Runner(toy_config(schedule={"max_iterations": 3}), tmp_path, resume=True)
+    with pytest.raises(PrpdError, match=r"config differs .* in ppo\.learning_rate;"):
+        Runner(toy_config(schedule={"max_iterations": 2}, ppo={"learning_rate": 1e-2}), tmp_path, resume=True)
     raw = (tmp_path / "checkpoint.pt").read_bytes()
     (tmp_path / "checkpoint.pt").write_bytes(raw[: len(raw) // 3])
     with pytest.raises(PrpdError, match="corrupt"):
         Runner(cfg, tmp_path, resume=True)
     with pytest.raises(PrpdError, match="no checkpoint"):
         Runner(cfg, tmp_path / "empty", resume=True)
+
+
+def test_resume_may_extend_the_budget(tmp_path) -> None:
+    """A stopped run continues with a larger max_iterations; the change is recorded in run_info.json."""
+    Runner(toy_config(schedule={"max_iterations": 3}), tmp_path).train()
+    result = Runner(toy_config(schedule={"max_iterations": 5}), tmp_path, resume=True).train()
+    assert result.iterations == 5
+    assert [r["iteration"] for r in read_metrics(tmp_path / "metrics.jsonl")] == list(range(5))
+    starts = json.loads((tmp_path / "run_info.json").read_text())["starts"]
+    assert "budget_change" not in starts[0]
+    assert starts[1]["budget_change"] == {"max_iterations": [3, 5]}
 
 
 def test_lstm_variant_runs_and_round_trips(tmp_path) -> None:

@@ -11,7 +11,7 @@
 # the target, and three rungs fit the budget better than five.
 # Middle target 0.9 (the paper's ablation: lower middle targets cost more samples later); final 0.95.
 # Reward: the simulator's default, the rock's rise above its start height floored at 0 (decisions.md).
-# Network: MLP (cheaper updates on CPU; set policy.arch: lstm for the paper's recurrent network).
+# Network: MLP (configs/prpd_cpu_lstm.yaml has the paper's recurrent network; its updates cost about the same).
 # K = 8 minibatches x 5 epochs of 1,024 samples: the update takes ~1 s against 9-50 s of simulation.
 seed: 0
 torch_threads: 1           # the simulator uses the other core

@@ -12,10 +12,16 @@ from prpd_core.rl.config import config_from_dict, load_config
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 
-@pytest.mark.parametrize("name", ["prpd_paper.yaml", "prpd_cpu.yaml", "smoke.yaml", "toy_smoke.yaml"])
+@pytest.mark.parametrize("name", sorted(p.name for p in CONFIGS.glob("*.yaml")))
 def test_shipped_configs_load(name: str) -> None:
     cfg = load_config(CONFIGS / name)
     assert cfg.schedule.resolutions() == sorted(cfg.schedule.resolutions(), reverse=True)
+
+
+def test_lstm_cpu_config_differs_from_the_mlp_one_only_in_the_network() -> None:
+    mlp, lstm = load_config(CONFIGS / "prpd_cpu.yaml").to_dict(), load_config(CONFIGS / "prpd_cpu_lstm.yaml").to_dict()
+    assert lstm["policy"]["arch"] == "lstm" and mlp["policy"]["arch"] == "mlp"
+    assert {k: v for k, v in lstm.items() if k != "policy"} == {k: v for k, v in mlp.items() if k != "policy"}
 
 
 def test_paper_parameters() -> None:

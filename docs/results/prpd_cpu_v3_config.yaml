@@ -16,9 +16,9 @@ schedule:
   middle_target: 0.9
   final_target: 0.95
   fixed_resolution: null
-  max_iterations: 400
+  max_iterations: 450
   max_samples: 0
-  max_wall_s: 9000.0
+  max_wall_s: 13000.0
 ppo:
   num_steps: 128
   num_epochs: 5

@@ -27,16 +27,10 @@ sys.path.insert(0, str(REPO))
 from prpd_core import contract  # noqa: E402
 from prpd_core.sim.env import EnvConfig, ExcavationVecEnv  # noqa: E402
 from prpd_core.sim.scripted import ScriptedScoop  # noqa: E402
+from prpd_core.sim.task import to_bucket_frame  # noqa: E402
 
 MOVED_M = 0.005
 """A held rock that moved more than this in the bucket frame [m] counts as creeping."""
-
-
-def bucket_frame(rock_pos: np.ndarray, bucket_pose: np.ndarray) -> np.ndarray:
-    """(N, 3) rock centres in the bucket frame (rotation about +y by the bucket's pitch)."""
-    d = rock_pos - bucket_pose[:, :3]
-    c, s = np.cos(bucket_pose[:, 3]), np.sin(bucket_pose[:, 3])
-    return np.stack([c * d[:, 0] - s * d[:, 2], d[:, 1], s * d[:, 0] + c * d[:, 2]], axis=1)
 
 
 def measure(env: ExcavationVecEnv, controller, freeze_step: int, min_lift: float) -> dict:
@@ -50,7 +44,7 @@ def measure(env: ExcavationVecEnv, controller, freeze_step: int, min_lift: float
         obs_t, _, _, _ = env.step(action)
         obs = obs_t.numpy()
         truth = env.ground_truth()
-        frames.append(bucket_frame(truth["rock_pos"], truth["bucket_pose"]))
+        frames.append(to_bucket_frame(truth["rock_pos"], truth["bucket_pose"]))
         poses.append(truth["bucket_pose"].copy())
     frames, poses = np.array(frames), np.array(poses)
     start, end = freeze_step + 5, len(frames) - 1

@@ -19,18 +19,21 @@ def rock_pitch(quat_xyzw: np.ndarray) -> np.ndarray:
     return np.arctan2(-r20, r00)
 
 
+def to_bucket_frame(points: np.ndarray, bucket_pose: np.ndarray) -> np.ndarray:
+    """(N, 3) tray-frame points in the bucket frame of (N, 4) poses [x, y, z, pitch]: x along the tines."""
+    d = points - bucket_pose[:, :3]
+    c, s = np.cos(bucket_pose[:, 3]), np.sin(bucket_pose[:, 3])
+    # Rotation about +y by pitch maps bucket -> tray; its inverse maps tray -> bucket.
+    return np.stack([c * d[:, 0] - s * d[:, 2], d[:, 1], s * d[:, 0] + c * d[:, 2]], axis=1)
+
+
 def rock_in_bucket(rock_pos: np.ndarray, bucket_pose: np.ndarray, rock_half_height: np.ndarray,
                    bucket: BucketGeometry) -> np.ndarray:
     """True where the rock's centre lies on the fork: over the tines, inside the width, resting on them.
 
     Positions are (N, 3), bucket poses (N, 4) [x, y, z, pitch]; the test is made in the bucket frame.
     """
-    d = rock_pos - bucket_pose[:, :3]
-    c, s = np.cos(bucket_pose[:, 3]), np.sin(bucket_pose[:, 3])
-    # Rotation about +y by pitch maps bucket -> tray; its inverse maps tray -> bucket.
-    bx = c * d[:, 0] - s * d[:, 2]
-    bz = s * d[:, 0] + c * d[:, 2]
-    by = d[:, 1]
+    bx, by, bz = to_bucket_frame(rock_pos, bucket_pose).T
     on_tines = (bx > -0.01) & (bx < bucket.tine_length + 0.01)
     inside = np.abs(by) < bucket.width / 2 + 0.01
     resting = (bz > 0.0) & (bz < rock_half_height + bucket.tine_thickness + 0.02)

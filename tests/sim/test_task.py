@@ -81,3 +81,13 @@ def test_reward_is_the_rise_above_the_start_height_bounded_below():
     rock_z = np.array([0.12, -0.01, -7.0])  # lifted 10 cm, at rest, fallen off the table
     assert np.allclose(task.reward(rock_z, start), [0.10, 0.0, 0.0])
     assert np.allclose(task.reward(rock_z, start, floor=-0.1), [0.10, 0.0, -0.1])
+
+
+def test_to_bucket_frame_follows_the_tines() -> None:
+    """A point 50 mm along the tines of a pitched bucket, 10 mm above them and 20 mm across, maps back."""
+    pitch = -0.5
+    pose = np.array([[0.1, 0.2, 0.3, pitch]])
+    along = np.array([np.cos(pitch), 0.0, -np.sin(pitch)])    # tine direction in the tray frame
+    normal = np.array([np.sin(pitch), 0.0, np.cos(pitch)])    # tine normal in the tray frame
+    point = pose[:, :3] + 0.05 * along + 0.01 * normal + np.array([0.0, 0.02, 0.0])
+    np.testing.assert_allclose(task.to_bucket_frame(point, pose), [[0.05, 0.02, 0.01]], atol=1e-12)

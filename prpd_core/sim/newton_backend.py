@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_WIDTH, BucketGeometry, Scene
+from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_THICKNESS, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
 WORLD_SPACING = 1.0
 """Distance between neighbouring worlds [m] (far beyond any particle or bucket reach)."""
@@ -261,7 +261,8 @@ class NewtonBackend:
         cx, cy = scene.tray_centre_xy
         wall_h = (scene.ground_z - scene.floor_z) + 0.06
         zc = scene.floor_z + wall_h / 2
-        boxes = [((cx, cy, scene.floor_z - t), (TABLE_HALF_WIDTH, TABLE_HALF_WIDTH, t))]  # tray floor and table
+        floor = TABLE_HALF_THICKNESS
+        boxes = [((cx, cy, scene.floor_z - floor), (TABLE_HALF_WIDTH, TABLE_HALF_WIDTH, floor))]  # floor, table
         for sx, sy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             centre = (cx + sx * (half + t), cy + sy * (half + t), zc)
             extent = (t, half + 2 * t, wall_h / 2) if sx else (half + 2 * t, t, wall_h / 2)

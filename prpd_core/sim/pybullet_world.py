@@ -17,7 +17,7 @@ import numpy as np
 import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
-from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_WIDTH, BucketGeometry, Scene
+from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_THICKNESS, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
 # Collision groups (bit masks): a pair collides when (group_a & mask_b) and (group_b & mask_a).
 SOIL, BUCKET, ROCK = 1, 2, 4
@@ -155,7 +155,8 @@ class ExcavationWorld:
         cx, cy = scene.tray_centre_xy
         wall_h = (scene.ground_z - scene.floor_z) + TRAY_WALL_ABOVE_GROUND
         zc = scene.floor_z + wall_h / 2
-        boxes = [((cx, cy, scene.floor_z - t), (TABLE_HALF_WIDTH, TABLE_HALF_WIDTH, t))]  # tray floor and table
+        floor = TABLE_HALF_THICKNESS
+        boxes = [((cx, cy, scene.floor_z - floor), (TABLE_HALF_WIDTH, TABLE_HALF_WIDTH, floor))]  # floor, table
         for sx, sy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             centre = (cx + sx * (half + t), cy + sy * (half + t), zc)
             extent = (t, half + 2 * t, wall_h / 2) if sx else (half + 2 * t, t, wall_h / 2)

@@ -17,10 +17,14 @@ from prpd_core.errors import PrpdError
 from prpd_core.sim.randomization import EpisodeParams
 
 TRAY_WIDTH = 0.15
+"""Inner side of the square tray [m]; the soil depth follows from the soil volume."""
 TABLE_HALF_WIDTH = 0.45
 """Half side [m] of the table the tray stands on (top at the tray floor): a rock carried out of the tray
 and dropped lands on it instead of falling for ever."""
-"""Inner side of the square tray [m]; the soil depth follows from the soil volume."""
+TABLE_HALF_THICKNESS = 0.1
+"""Half thickness [m] of the tray floor and table. A rock squeezed between the kinematic bucket and the
+floor leaves along the floor's nearest face: through a 40 mm floor it fell out of the bottom (37 rocks
+lost at Δ70 in one run, docs/prpd.md); under 200 mm the nearest face stays the top."""
 BUCKET_START = np.array([-0.15, 0.0, 0.06, 0.0])
 """Nominal bucket start [x, y, z, pitch] in ``tray``: behind the rock, tines level, above the soil."""
 RESOLUTION_RANGE_MM = (5.0, 100.0)

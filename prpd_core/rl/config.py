@@ -152,6 +152,23 @@ class PolicySection:
 
 
 @dataclass
+class WarmStartSection:
+    """Start from another run's networks (``checkpoint.pt``) instead of random weights: a fine-tuning stage.
+
+    Only the actor-critic (with its observation normaliser) and the Q network are taken; optimiser, schedule
+    and counters start fresh. ``std`` replaces the loaded exploration std (null keeps it)."""
+
+    checkpoint: str | None = None
+    std: float | None = None
+
+    def validate(self) -> None:
+        if self.std is not None:
+            _positive("warm_start.std", self.std)
+        if self.std is not None and self.checkpoint is None:
+            raise PrpdError("config: warm_start.std needs warm_start.checkpoint")
+
+
+@dataclass
 class LogSection:
     """Checkpoints, periodic evaluation at the finest resolution, TensorBoard and the progress bar."""
 
@@ -180,6 +197,7 @@ class RunConfig:
     ppo: PPOSection = field(default_factory=PPOSection)
     transfer: TransferSection = field(default_factory=TransferSection)
     policy: PolicySection = field(default_factory=PolicySection)
+    warm_start: WarmStartSection = field(default_factory=WarmStartSection)
     log: LogSection = field(default_factory=LogSection)
 
     def validate(self) -> None:

@@ -11,7 +11,9 @@ every shift), ``policy.npz`` (the contract's policy file) and ``summary.json``.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +40,8 @@ CHECKPOINT = "checkpoint.pt"
 POLICY = "policy.npz"
 BUDGET_KEYS = ("max_iterations", "max_wall_s")
 """``schedule`` keys a resumed run may change: they bound the run, they do not change what it learns."""
+NETWORK_KEYS = ("arch", "hidden", "lstm_size", "activation")
+"""``policy`` keys a warm start's source run must share with this one (the networks' shapes)."""
 
 
 def _without_budget(config: dict) -> dict:
@@ -161,7 +165,10 @@ class Runner:
         self.learner = Learner(self.ac, self.q_net, cfg.ppo, cfg.transfer, seed=cfg.seed)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.budget_change: dict[str, list] = {}
+        self.warm_start: dict[str, Any] = {}
         resume_iteration = self._resume() if resume else None
+        if resume_iteration is None and cfg.warm_start.checkpoint:
+            self.warm_start = self._load_warm_start(Path(cfg.warm_start.checkpoint), cfg.warm_start.std)
         if resume_iteration is None:
             self.env, self.env_resolution = probe, self.scheduler.resolution
         else:
@@ -202,6 +209,8 @@ class Runner:
                  "versions": versions()}
         if self.budget_change:
             start["budget_change"] = self.budget_change
+        if self.warm_start:
+            start["warm_start"] = self.warm_start
         info["starts"].append(start)
         info_path.write_text(json.dumps(info, indent=2))
 
@@ -223,9 +232,35 @@ class Runner:
             tensors["prev_policy"] = self.learner.prev.state_dict()
         save_checkpoint(self.out_dir / CHECKPOINT, tensors, self._checkpoint_meta())
 
+    def _load_warm_start(self, path: Path, std: float | None) -> dict[str, Any]:
+        """Copy another run's actor-critic and Q network into this one; returns their provenance."""
+        payload, meta = load_checkpoint(path)
+        source = config_from_dict(meta.get("config") or {})
+        differing = [f"policy.{k}" for k in NETWORK_KEYS
+                     if getattr(source.policy, k) != getattr(self.cfg.policy, k)]
+        if source.env.task != self.cfg.env.task:
+            differing.insert(0, "env.task")
+        if differing:
+            raise PrpdError(f"warm_start: {path} was trained with other networks or task ({', '.join(differing)})")
+        try:
+            self.ac.load_state_dict(payload["actor_critic"])
+            self.q_net.load_state_dict(payload["q_net"])
+        except (KeyError, RuntimeError) as exc:
+            raise PrpdError(f"warm_start: {path} does not fit this run's networks: "
+                            f"{str(exc).splitlines()[0]}") from exc
+        loaded_std = self.ac.log_std.detach().exp().tolist()
+        if std is not None:
+            with torch.no_grad():
+                self.ac.log_std.fill_(math.log(std))
+        return {"checkpoint": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+                "source_iteration": meta["iteration"], "source_samples": meta["samples"],
+                "source_elapsed_s": meta["elapsed_s"], "source_schedule": meta["scheduler"],
+                "loaded_std": loaded_std, "std": self.ac.log_std.detach().exp().tolist()}
+
     def _resume(self) -> int:
         payload, meta = load_checkpoint(self.out_dir / CHECKPOINT)
-        saved, current = meta.get("config") or {}, self.cfg.to_dict()
+        # Through the config loader, so sections added since the checkpoint was written take their defaults.
+        saved, current = config_from_dict(meta.get("config") or {}).to_dict(), self.cfg.to_dict()
         differing = _differing_keys(_without_budget(saved), _without_budget(current))
         if differing:
             raise PrpdError(f"--resume: the config differs from the one {self.out_dir / CHECKPOINT} used in "

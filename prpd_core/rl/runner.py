@@ -164,16 +164,19 @@ class Runner:
         self.q_net = QNetwork(self.num_obs, self.num_actions, tuple(cfg.transfer.q_hidden), cfg.policy.activation)
         self.learner = Learner(self.ac, self.q_net, cfg.ppo, cfg.transfer, seed=cfg.seed)
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        self.budget_change: dict[str, list] = {}
-        self.warm_start: dict[str, Any] = {}
-        resume_iteration = self._resume() if resume else None
-        if resume_iteration is None and cfg.warm_start.checkpoint:
-            self.warm_start = self._load_warm_start(Path(cfg.warm_start.checkpoint), cfg.warm_start.std)
+        start_record: dict[str, Any] = {}  # what this start changed, for run_info.json
+        resume_iteration = None
+        if resume:
+            resume_iteration, budget_change = self._resume()
+            if budget_change:
+                start_record["budget_change"] = budget_change
+        elif cfg.warm_start.checkpoint:
+            start_record["warm_start"] = self._load_warm_start(Path(cfg.warm_start.checkpoint), cfg.warm_start.std)
         if resume_iteration is None:
             self.env, self.env_resolution = probe, self.scheduler.resolution
         else:
             self._close(probe)
-        self._write_run_info(resumed=resume_iteration is not None)
+        self._write_run_info(resumed=resume_iteration is not None, start_record=start_record)
         self.metrics = MetricsLog(self.out_dir, cfg.log.tensorboard, resume_iteration)
 
     # -- environments ---------------------------------------------------------------------------
@@ -200,17 +203,13 @@ class Runner:
             env.close()
 
     # -- files ----------------------------------------------------------------------------------
-    def _write_run_info(self, resumed: bool) -> None:
+    def _write_run_info(self, resumed: bool, start_record: dict[str, Any]) -> None:
         (self.out_dir / "config.yaml").write_text(yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
         info_path = self.out_dir / "run_info.json"
         info = json.loads(info_path.read_text()) if resumed and info_path.exists() else {"starts": []}
         info.update({"seed": self.cfg.seed, "task": self.cfg.env.task, "mode": self.cfg.schedule.mode})
         start = {"time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "iteration": self.iteration,
-                 "versions": versions()}
-        if self.budget_change:
-            start["budget_change"] = self.budget_change
-        if self.warm_start:
-            start["warm_start"] = self.warm_start
+                 "versions": versions(), **start_record}
         info["starts"].append(start)
         info_path.write_text(json.dumps(info, indent=2))
 
@@ -257,7 +256,8 @@ class Runner:
                 "source_elapsed_s": meta["elapsed_s"], "source_schedule": meta["scheduler"],
                 "loaded_std": loaded_std, "std": self.ac.log_std.detach().exp().tolist()}
 
-    def _resume(self) -> int:
+    def _resume(self) -> tuple[int, dict[str, list]]:
+        """Restore the run in ``out_dir``; returns its iteration and the budget keys that changed."""
         payload, meta = load_checkpoint(self.out_dir / CHECKPOINT)
         # Through the config loader, so sections added since the checkpoint was written take their defaults.
         saved, current = config_from_dict(meta.get("config") or {}).to_dict(), self.cfg.to_dict()
@@ -265,8 +265,8 @@ class Runner:
         if differing:
             raise PrpdError(f"--resume: the config differs from the one {self.out_dir / CHECKPOINT} used in "
                             f"{', '.join(differing)}; only schedule.{' and schedule.'.join(BUDGET_KEYS)} may change")
-        self.budget_change = {k: [saved["schedule"].get(k), current["schedule"][k]] for k in BUDGET_KEYS
-                              if saved["schedule"].get(k) != current["schedule"][k]}
+        budget_change = {k: [saved["schedule"].get(k), current["schedule"][k]] for k in BUDGET_KEYS
+                         if saved["schedule"].get(k) != current["schedule"][k]}
         try:
             self.ac.load_state_dict(payload["actor_critic"])
             self.q_net.load_state_dict(payload["q_net"])
@@ -283,7 +283,7 @@ class Runner:
         self.iteration, self.samples, self.elapsed = meta["iteration"], meta["samples"], meta["elapsed_s"]
         self.learner.learning_rate = meta["learning_rate"]
         self.last_eval = meta.get("last_eval")
-        return self.iteration
+        return self.iteration, budget_change
 
     def write_policy(self, path: Path | None = None) -> Path:
         path = path or self.out_dir / POLICY

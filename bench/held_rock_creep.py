@@ -3,7 +3,8 @@
 A controller (the scripted scoop, or a policy file) drives every environment until ``--freeze-step``;
 from then on the action is zero, so the bucket target and pose stay put. The rock's centre is tracked
 in the bucket frame (x along the tines, y across them, z normal to them). A rock counts as held when,
-at the freeze, it rests on the tines inside the fork's width, above ``--min-lift`` in the tray frame.
+at the freeze, the task's own test says it is on the fork (``task.rock_in_bucket``) and the bucket is
+above ``--min-lift`` in the tray frame; it has left when that test fails at the episode's end.
 The script prints the drift of the held rocks from 5 steps after the freeze to the episode's end:
 median, p90, max, how many moved more than 5 mm, and how many left the fork. With static friction
 the drift would be zero; docs/decisions.md ("Known limitation") records what it measured.
@@ -36,7 +37,7 @@ MOVED_M = 0.005
 def measure(env: ExcavationVecEnv, controller, freeze_step: int, min_lift: float) -> dict:
     """Drive to ``freeze_step``, hold still to the episode's end; drift statistics of the held rocks."""
     obs = env.get_observations().numpy()
-    frames, poses = [], []
+    frames, poses, on_fork = [], [], []
     for step in range(contract.EPISODE_STEPS - 1):
         action = np.zeros((env.num_envs, contract.NUM_ACTIONS), dtype=np.float32)
         if step < freeze_step:
@@ -46,13 +47,12 @@ def measure(env: ExcavationVecEnv, controller, freeze_step: int, min_lift: float
         truth = env.ground_truth()
         frames.append(to_bucket_frame(truth["rock_pos"], truth["bucket_pose"]))
         poses.append(truth["bucket_pose"].copy())
-    frames, poses = np.array(frames), np.array(poses)
+        on_fork.append(truth["rock_in_bucket"].copy())
+    frames, poses, on_fork = np.array(frames), np.array(poses), np.array(on_fork)
     start, end = freeze_step + 5, len(frames) - 1
-    at_freeze = frames[freeze_step]
-    held = (at_freeze[:, 2] > 0.0) & (np.abs(at_freeze[:, 1]) < env.bucket.width / 2) & \
-           (poses[freeze_step, :, 2] > min_lift)
+    held = on_fork[freeze_step] & (poses[freeze_step, :, 2] > min_lift)
     drift = np.linalg.norm(frames[end] - frames[start], axis=1)[held]
-    left = (frames[end, held, 2] < 0.0) | (np.abs(frames[end, held, 1]) > env.bucket.width / 2 + 0.01)
+    left = ~on_fork[end, held]
     bucket_motion = float(np.abs(poses[end] - poses[start]).max()) if held.any() else 0.0
     seconds = round((end - start) * contract.AGENT_DT, 3)
     result = {"envs": env.num_envs, "held": int(held.sum()), "seconds": seconds,

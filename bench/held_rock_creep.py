@@ -16,7 +16,6 @@ the drift would be zero; docs/decisions.md ("Known limitation") records what it 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -24,6 +23,8 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+
+from report import emit_json  # noqa: E402
 
 from prpd_core import contract  # noqa: E402
 from prpd_core.sim.env import EnvConfig, ExcavationVecEnv  # noqa: E402
@@ -98,9 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     result = {"controller": name, "resolution_mm": args.resolution, "dr": args.dr, "seed": args.seed,
               "freeze_step": args.freeze_step, **measure(env, controller, args.freeze_step, args.min_lift)}
     env.close()
-    print(json.dumps(result, indent=2))
-    if args.json:
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
+    emit_json(result, args.json)
     return 0
 
 

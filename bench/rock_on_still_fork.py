@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import sys
 from pathlib import Path
 
@@ -23,6 +22,8 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+
+from report import emit_json  # noqa: E402
 
 from prpd_core.sim.newton_backend import NewtonBackend, settings_for  # noqa: E402
 from prpd_core.sim.randomization import sample_episode  # noqa: E402
@@ -105,9 +106,7 @@ def main(argv: list[str] | None = None) -> int:
               "solver": dataclasses.asdict(settings), "envs": len(scenes),
               "drift_median_mm": float(np.median(drift_mm)), "drift_max_mm": float(drift_mm.max()),
               "moved_over_5mm": int((drift_mm > 5.0).sum()), "by_case": rows}
-    print(json.dumps(result, indent=2))
-    if args.json:
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
+    emit_json(result, args.json)
     return 0
 
 

@@ -22,5 +22,5 @@ def test_a_bucket_pressed_to_the_workspace_floor_does_not_push_the_rock_through_
         env.step(step.astype(np.float32))
         lowest = np.minimum(lowest, env.ground_truth()["rock_pos"][:, 2] - floor)
     # Squeezed, a rock may dip into the floor by a few mm; through a 40 mm floor one fell 1.17 m.
-    assert (lowest > -LOST_DEPTH).all(), f"rocks below the floor by {np.round(-lowest[lowest <= 0] * 1e3)} mm"
+    assert (lowest > -LOST_DEPTH).all(), f"rocks below the floor by {np.round(-lowest[lowest <= -LOST_DEPTH] * 1e3)} mm"
 

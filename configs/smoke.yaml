@@ -7,6 +7,10 @@
 # shifting before any learning would make the frozen previous policy a random one, and the KL term
 # towards it slows learning at Δ60 (measured: reward per step stayed below 0.0012 over 11 iterations).
 # One iteration is 64 x 128 samples, ~8-10 s at Δ70 on an idle machine.
+# Since the 200 mm tray floor (2026-12-14) the physics differ slightly: with learning_rate 3e-4 and
+# desired_kl 0.01 the first success came only at iteration 21, after the old 20-iteration / 240 s budget;
+# with 1e-3 and 0.02 (larger PPO steps, fine for a smoke run) it came at iteration 17. The budget is
+# now 30 iterations or 270 s, whichever comes first, so the run still ends within five minutes.
 seed: 0
 torch_threads: 1
 env:
@@ -20,13 +24,14 @@ schedule:
   ladder: [70, 60]
   middle_target: 0.015
   final_target: 0.95
-  max_iterations: 20
-  max_wall_s: 240
+  max_iterations: 30
+  max_wall_s: 270
 ppo:
   num_steps: 128
   num_epochs: 5
   num_mini_batches: 8
-  learning_rate: 3.0e-4
+  learning_rate: 1.0e-3
+  desired_kl: 0.02
 transfer:
   q_hidden: [128, 128]
 policy:

@@ -25,6 +25,8 @@ sys.path.insert(0, str(REPO))
 
 from report import emit_json  # noqa: E402
 
+from prpd_core.contract import AGENT_DT  # noqa: E402
+from prpd_core.ros.geometry import rot_y  # noqa: E402
 from prpd_core.sim.newton_backend import NewtonBackend, settings_for  # noqa: E402
 from prpd_core.sim.randomization import sample_episode  # noqa: E402
 from prpd_core.sim.scene import BucketGeometry, Scene, generate_scene  # noqa: E402
@@ -32,15 +34,13 @@ from prpd_core.sim.task import to_bucket_frame  # noqa: E402
 
 FORK_POSE = np.array([0.0, 0.0, 0.15])
 """Where the fork's root stands in the tray frame [m]: high above the soil's place."""
-AGENT_DT = 0.1
 SETTLE_S = 1.0
 
 
 def rock_on_fork(scene: Scene, pitch: float, fork: BucketGeometry, along: float = 0.05) -> Scene:
     """``scene`` without soil, its rock resting (1 mm gap) on the tines ``along`` m from the root."""
     height = -scene.rock_cube_offsets[:, 2].min() + scene.resolution / 2 + fork.tine_thickness / 2 + 0.001
-    c, s = np.cos(pitch), np.sin(pitch)
-    rock = FORK_POSE + np.array([c * along + s * height, 0.0, -s * along + c * height])
+    rock = FORK_POSE + rot_y(pitch) @ np.array([along, 0.0, height])  # bucket frame -> tray frame
     return dataclasses.replace(scene, soil_positions=np.zeros((0, 3)), rock_position=rock,
                                bucket_start=np.array([*FORK_POSE, pitch]))
 

@@ -94,6 +94,8 @@ def main(argv: list[str] | None = None) -> int:
         from prpd_core.rl.policy_file import load_policy
 
         policy = load_policy(args.policy)
+        if policy.obs_history > 1:
+            parser.error(f"{args.policy} takes {policy.obs_history} stacked observations; this bench feeds one")
         policy.reset()
         controller, name = policy.act_batch, str(args.policy)
     result = {"controller": name, "resolution_mm": args.resolution, "dr": args.dr, "seed": args.seed,

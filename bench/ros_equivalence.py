@@ -54,11 +54,22 @@ def policy_fns(policy: str, num_envs: int):
     return act, reset
 
 
+def obs_history_of(policy: str) -> int:
+    """How many stacked observations a policy file's network takes (1 for the built-ins)."""
+    if policy.startswith("builtin:"):
+        return 1
+    from prpd_core.rl.policy_file import read_policy_meta
+
+    return int(read_policy_meta(policy)["architecture"].get("obs_history", 1))
+
+
 def direct_success(policy: str, resolution: float, episodes: int, dr: str, seed: int, num_envs: int) -> dict:
     from prpd_core.rl.evaluate import run_episodes, wilson_interval
+    from prpd_core.rl.history import with_history
     from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
 
-    env = ExcavationVecEnv(EnvConfig(resolution_mm=resolution, num_envs=num_envs, dr_profile=dr, seed=seed))
+    env = with_history(ExcavationVecEnv(EnvConfig(resolution_mm=resolution, num_envs=num_envs, dr_profile=dr,
+                                                  seed=seed)), obs_history_of(policy))
     act, reset = policy_fns(policy, num_envs)
     t0 = time.monotonic()
     succ, n = run_episodes(env, act, episodes, reset)

@@ -135,9 +135,10 @@ def _eval_one(args: argparse.Namespace, policy: LoadedPolicy, env_section: EnvSe
     """Evaluate on one environment configuration; prints one line and returns the JSON record."""
     from prpd_core.rl.envs import make_env_factory
     from prpd_core.rl.evaluate import run_episodes, wilson_interval
+    from prpd_core.rl.history import with_history
 
     num_envs = args.num_envs or min(args.episodes, 64)
-    env = make_env_factory(env_section)(args.resolution, num_envs, args.seed)
+    env = with_history(make_env_factory(env_section)(args.resolution, num_envs, args.seed), policy.obs_history)
 
     def act(obs: torch.Tensor) -> torch.Tensor:
         return torch.from_numpy(policy.act_batch(obs.cpu().numpy()))

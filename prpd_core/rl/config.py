@@ -20,6 +20,8 @@ from prpd_core.errors import PrpdError
 
 TASKS = ("excavation", "toy")
 MODES = ("prpd", "fixed", "mix")
+MAX_OBS_HISTORY = 32
+"""Longest observation history (agent steps) a policy may see; 32 steps are 3.2 s of an episode."""
 
 
 @dataclass
@@ -134,19 +136,27 @@ class TransferSection:
 
 @dataclass
 class PolicySection:
-    """Actor-critic architecture: ``mlp`` or ``lstm`` (the paper's network is recurrent)."""
+    """Actor-critic architecture: ``mlp`` or ``lstm`` (the paper's network is recurrent).
+
+    ``obs_history`` k > 1 feeds the MLP its last k observations, newest first (``prpd_core.rl.history``)."""
 
     arch: str = "mlp"
     hidden: list[int] = field(default_factory=lambda: [128, 128])
     lstm_size: int = 64
     activation: str = "elu"
     init_std: float = 1.0
+    obs_history: int = 1
 
     def validate(self) -> None:
         _choice("policy.arch", self.arch, ("mlp", "lstm"))
         _choice("policy.activation", self.activation, ("elu", "tanh", "relu"))
         _positive("policy.lstm_size", self.lstm_size)
         _positive("policy.init_std", self.init_std)
+        if type(self.obs_history) is not int or not 1 <= self.obs_history <= MAX_OBS_HISTORY:
+            raise PrpdError(f"config: policy.obs_history must be an integer in [1, {MAX_OBS_HISTORY}], "
+                            f"got {self.obs_history!r}")
+        if self.obs_history > 1 and self.arch != "mlp":
+            raise PrpdError("config: policy.obs_history > 1 is for the mlp (the lstm has its own memory)")
         if not self.hidden or any(h <= 0 for h in self.hidden):
             raise PrpdError(f"config: policy.hidden must be positive layer sizes, got {self.hidden}")
 

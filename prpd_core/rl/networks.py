@@ -37,7 +37,10 @@ def mlp(sizes: list[int], activation: str, out_gain: float = 1.0) -> nn.Sequenti
 
 
 class ActorCritic(nn.Module):
-    """Gaussian policy and state value V(s), optionally behind a shared LSTM (``arch="lstm"``)."""
+    """Gaussian policy and state value V(s), optionally behind a shared LSTM (``arch="lstm"``).
+
+    ``num_obs`` is the network's input size; with ``obs_history`` k > 1 that is k stacked observations
+    (``prpd_core.rl.history``), recorded in ``architecture()`` for the policy file."""
 
     def __init__(
         self,
@@ -48,11 +51,15 @@ class ActorCritic(nn.Module):
         lstm_size: int = 64,
         activation: str = "elu",
         init_std: float = 1.0,
+        obs_history: int = 1,
     ) -> None:
         super().__init__()
         if arch not in ("mlp", "lstm"):
             raise ValueError(f"arch must be 'mlp' or 'lstm', got {arch!r}")
+        if obs_history < 1 or num_obs % obs_history:
+            raise ValueError(f"num_obs {num_obs} is not obs_history {obs_history} whole observations")
         self.arch, self.num_obs, self.num_actions = arch, num_obs, num_actions
+        self.obs_history = obs_history
         self.hidden_sizes, self.lstm_size, self.activation = list(hidden), lstm_size, activation
         self.normalizer = ObsNormalizer(num_obs)
         feat = num_obs
@@ -72,6 +79,7 @@ class ActorCritic(nn.Module):
         return {
             "num_obs": self.num_obs, "num_actions": self.num_actions, "arch": self.arch,
             "hidden": list(self.hidden_sizes), "lstm_size": self.lstm_size, "activation": self.activation,
+            "obs_history": self.obs_history,
         }
 
     def initial_hidden(self, n: int) -> Hidden:

@@ -94,7 +94,11 @@ def _check_layout(meta: dict, expected: dict, path: Path) -> None:
 
 
 class LoadedPolicy:
-    """A policy file in memory; ``act`` maps one observation to one deterministic action."""
+    """A policy file in memory; ``act`` maps one observation to one deterministic action.
+
+    A policy with an observation history (``architecture.obs_history`` k > 1) keeps its last k
+    observations itself in ``act``; ``act_batch`` takes them already stacked (``rl.history.HistoryVecEnv``).
+    """
 
     def __init__(self, params: dict[str, np.ndarray], meta: dict, sha256: str) -> None:
         self.meta, self.sha256 = meta, sha256
@@ -105,6 +109,9 @@ class LoadedPolicy:
         arch = self.architecture
         self.num_obs, self.num_actions = int(arch["num_obs"]), int(arch["num_actions"])
         self.recurrent = arch["arch"] == "lstm"
+        self.obs_history = int(arch.get("obs_history", 1))
+        self.frame_obs = self.num_obs // self.obs_history
+        self._frames: np.ndarray | None = None
         self._act_fn = _ACTIVATIONS[arch["activation"]]
         f64 = {k: v.astype(np.float64) for k, v in params.items()}
         self._mean = f64["normalizer.mean"]
@@ -121,8 +128,8 @@ class LoadedPolicy:
         self._batch_state: tuple[np.ndarray, np.ndarray] | None = None
 
     def reset(self) -> None:
-        """Clear the recurrent state (call at every episode start)."""
-        self._state = self._batch_state = None
+        """Clear the recurrent state and the observation history (call at every episode start)."""
+        self._state = self._batch_state = self._frames = None
 
     def _forward(self, obs: np.ndarray, state: tuple[np.ndarray, np.ndarray] | None
                  ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
@@ -145,15 +152,19 @@ class LoadedPolicy:
         return np.clip(x, -1.0, 1.0).astype(np.float32), state
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """Deterministic action (num_actions,) in [-1, 1] for one observation (num_obs,)."""
+        """Deterministic action (num_actions,) in [-1, 1] for one observation (frame_obs,)."""
         obs = np.asarray(obs, dtype=np.float64)
-        if obs.shape != (self.num_obs,):
-            raise ValueError(f"observation must have shape ({self.num_obs},), got {obs.shape}")
+        if obs.shape != (self.frame_obs,):
+            raise ValueError(f"observation must have shape ({self.frame_obs},), got {obs.shape}")
+        if self.obs_history > 1:
+            older = np.tile(obs, self.obs_history - 1) if self._frames is None else self._frames[: -self.frame_obs]
+            self._frames = obs = np.concatenate([obs, older])
         out, self._state = self._forward(obs[None], self._state)
         return out[0]
 
     def act_batch(self, obs: np.ndarray) -> np.ndarray:
-        """Deterministic actions (N, num_actions) for a batch (N, num_obs); own recurrent state."""
+        """Deterministic actions (N, num_actions) for a batch (N, num_obs), observation histories stacked;
+        own recurrent state."""
         out, self._batch_state = self._forward(np.asarray(obs, dtype=np.float64), self._batch_state)
         return out
 
@@ -210,8 +221,16 @@ def load_policy(path: str | Path, expected_layout: dict | None = contract.LAYOUT
         shapes = _required_params(arch)
         if arch["activation"] not in _ACTIVATIONS or arch["arch"] not in ("mlp", "lstm"):
             raise ValueError(f"unknown architecture {arch['arch']}/{arch['activation']}")
+        history = arch.get("obs_history", 1)
+        if type(history) is not int or history < 1 or int(arch["num_obs"]) % history:
+            raise ValueError(f"obs_history {history!r} does not divide num_obs {arch['num_obs']}")
+        if history > 1 and arch["arch"] != "mlp":
+            raise ValueError("obs_history > 1 needs the mlp")
     except (KeyError, TypeError, ValueError) as exc:
         raise PolicyFileError(f"policy file {path} has a bad architecture block: {exc}") from exc
+    if expected_layout is not None and len(expected_layout["observation"]) * history != int(arch["num_obs"]):
+        raise PolicyFileError(f"policy file {path}: {arch['num_obs']} inputs are not {history} observation(s) "
+                              f"of the layout's {len(expected_layout['observation'])} values")
     params = {k[len("param/"):]: v for k, v in arrays.items() if k.startswith("param/")}
     for name, shape in shapes.items():
         if name not in params:

@@ -28,6 +28,7 @@ from prpd_core.rl.checkpoint import load_checkpoint, save_checkpoint
 from prpd_core.rl.config import RunConfig, config_from_dict
 from prpd_core.rl.envs import EnvFactory, VecEnv, make_env_factory, make_mix_env, task_layout
 from prpd_core.rl.evaluate import run_episodes
+from prpd_core.rl.history import widen_history, with_history
 from prpd_core.rl.learner import Learner
 from prpd_core.rl.metrics import MetricsLog
 from prpd_core.rl.networks import ActorCritic, Hidden, QNetwork
@@ -91,11 +92,11 @@ def default_action_max(cfg: RunConfig) -> list[float]:
     return [float(cfg.env.params.get("max_flux", HeatRodConfig.max_flux))]
 
 
-def build_actor_critic(cfg: RunConfig, num_obs: int, num_actions: int) -> ActorCritic:
-    """The actor-critic the config's ``policy`` section describes."""
+def build_actor_critic(cfg: RunConfig, frame_obs: int, num_actions: int) -> ActorCritic:
+    """The actor-critic the config's ``policy`` section describes, for observations of ``frame_obs`` values."""
     pol = cfg.policy
-    return ActorCritic(num_obs, num_actions, pol.arch, tuple(pol.hidden), pol.lstm_size, pol.activation,
-                       pol.init_std)
+    return ActorCritic(frame_obs * pol.obs_history, num_actions, pol.arch, tuple(pol.hidden), pol.lstm_size,
+                       pol.activation, pol.init_std, pol.obs_history)
 
 
 def write_policy_file(path: Path, ac: ActorCritic, cfg: RunConfig, scheduler: ResolutionScheduler, iteration: int,
@@ -160,7 +161,7 @@ class Runner:
         self.prev_hidden: Hidden = None
         probe = self._build_env(self.scheduler.resolution, seed=cfg.seed)
         self.num_obs, self.num_actions = probe.num_obs, probe.num_actions
-        self.ac = build_actor_critic(cfg, self.num_obs, self.num_actions)
+        self.ac = build_actor_critic(cfg, self.num_obs // cfg.policy.obs_history, self.num_actions)
         self.q_net = QNetwork(self.num_obs, self.num_actions, tuple(cfg.transfer.q_hidden), cfg.policy.activation)
         self.learner = Learner(self.ac, self.q_net, cfg.ppo, cfg.transfer, seed=cfg.seed)
         self.out_dir.mkdir(parents=True, exist_ok=True)
@@ -182,8 +183,10 @@ class Runner:
     # -- environments ---------------------------------------------------------------------------
     def _build_env(self, resolution: float, seed: int) -> VecEnv:
         if self.cfg.schedule.mode == "mix":
-            return make_mix_env(self.make_env, self.cfg.schedule.resolutions(), self.cfg.env.num_envs, seed)
-        return self.make_env(resolution, self.cfg.env.num_envs, seed)
+            env = make_mix_env(self.make_env, self.cfg.schedule.resolutions(), self.cfg.env.num_envs, seed)
+        else:
+            env = self.make_env(resolution, self.cfg.env.num_envs, seed)
+        return with_history(env, self.cfg.policy.obs_history)
 
     def _env_seed(self) -> int:
         """Distinct, reproducible environment seeds per rung and per (re)start point."""
@@ -239,12 +242,18 @@ class Runner:
                      if getattr(source.policy, k) != getattr(self.cfg.policy, k)]
         if source.env.task != self.cfg.env.task:
             differing.insert(0, "env.task")
+        old_k, new_k = source.policy.obs_history, self.cfg.policy.obs_history
+        if old_k > new_k:
+            differing.append(f"policy.obs_history ({old_k} frames, this run {new_k})")
         if differing:
             raise PrpdError(f"warm_start: {path} was trained with other networks or task ({', '.join(differing)})")
         try:
-            self.ac.load_state_dict(payload["actor_critic"])
-            self.q_net.load_state_dict(payload["q_net"])
-        except (KeyError, RuntimeError) as exc:
+            ac_state, q_state = payload["actor_critic"], payload["q_net"]
+            if old_k < new_k:
+                ac_state, q_state = widen_history(ac_state, q_state, len(self.layout["observation"]), old_k, new_k)
+            self.ac.load_state_dict(ac_state)
+            self.q_net.load_state_dict(q_state)
+        except (KeyError, RuntimeError, ValueError) as exc:
             raise PrpdError(f"warm_start: {path} does not fit this run's networks: "
                             f"{str(exc).splitlines()[0]}") from exc
         loaded_std = self.ac.log_std.detach().exp().tolist()
@@ -254,7 +263,8 @@ class Runner:
         return {"checkpoint": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
                 "source_iteration": meta["iteration"], "source_samples": meta["samples"],
                 "source_elapsed_s": meta["elapsed_s"], "source_schedule": meta["scheduler"],
-                "loaded_std": loaded_std, "std": self.ac.log_std.detach().exp().tolist()}
+                "loaded_std": loaded_std, "std": self.ac.log_std.detach().exp().tolist(),
+                "source_obs_history": old_k}
 
     def _resume(self) -> tuple[int, dict[str, list]]:
         """Restore the run in ``out_dir``; returns its iteration and the budget keys that changed."""
@@ -342,7 +352,8 @@ class Runner:
         log = self.cfg.log
         n_envs = log.eval_num_envs or min(log.eval_episodes, self.cfg.env.num_envs)
         if self.eval_env is None:
-            self.eval_env = self.make_env(self.finest, n_envs, self.cfg.seed + 999_983)
+            self.eval_env = with_history(self.make_env(self.finest, n_envs, self.cfg.seed + 999_983),
+                                         self.cfg.policy.obs_history)
         state: dict[str, Hidden] = {"h": None}
 
         def reset() -> None:

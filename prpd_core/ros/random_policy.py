@@ -12,12 +12,14 @@ from prpd_core import contract
 
 
 def write_random_policy(path: str | Path, arch: str = "lstm", hidden=(256, 256), lstm_size: int = 128,
-                        seed: int = 0) -> str:
-    """Write it with ``prpd_core.rl.policy_file.save_policy``; returns the sha256."""
+                        seed: int = 0, obs_history: int = 1) -> str:
+    """Write it with ``prpd_core.rl.policy_file.save_policy``; returns the sha256.
+
+    ``obs_history`` k > 1 (mlp only) makes the network take the last k observations."""
     from prpd_core.rl.policy_file import _required_params, save_policy
 
-    architecture = {"arch": arch, "num_obs": contract.NUM_OBS, "num_actions": contract.NUM_ACTIONS,
-                    "hidden": list(hidden), "activation": "elu", "lstm_size": lstm_size}
+    architecture = {"arch": arch, "num_obs": contract.NUM_OBS * obs_history, "num_actions": contract.NUM_ACTIONS,
+                    "hidden": list(hidden), "activation": "elu", "lstm_size": lstm_size, "obs_history": obs_history}
     rng = np.random.default_rng(seed)
     state = {}
     for name, shape in _required_params(architecture).items():

@@ -60,7 +60,8 @@ def test_wrong_layout_is_refused(tmp_path) -> None:
     _save(_trained_looking("mlp"), tmp_path / "toy.npz", layout=TOY_LAYOUT)
     with pytest.raises(PolicyFileError, match="different layout"):
         load_policy(tmp_path / "toy.npz")
-    assert load_policy(tmp_path / "toy.npz", expected_layout=TOY_LAYOUT).layout == TOY_LAYOUT
+    with pytest.raises(PolicyFileError, match="8 inputs are not 1 observation"):  # the layout's, not the network's
+        load_policy(tmp_path / "toy.npz", expected_layout=TOY_LAYOUT)
     swapped = dict(contract.LAYOUT, observation=list(reversed(contract.LAYOUT["observation"])))
     _save(_trained_looking("mlp"), tmp_path / "swapped.npz", layout=swapped)
     with pytest.raises(PolicyFileError, match="observation"):

@@ -43,9 +43,8 @@ SIM = {"env": "excavation", "resolution_mm": 70.0, "dr_profile": "nominal", "see
 """The real simulator (Newton, CPU) at its coarsest Δ: about 10 s per episode."""
 
 
-@pytest.fixture(scope="module")
-def direct_episode():
-    """The same first episode without ROS: SimSession + the same policy + the contract's target rule."""
+def run_direct(policy_spec: str) -> list[dict]:
+    """The first episode without ROS: SimSession + the policy + the contract's target rule; its events."""
     from prpd_core.contract import WORKSPACE as WS
     from prpd_core.ros import policies
     from prpd_core.ros.sim_session import SimSession, make_env
@@ -53,7 +52,7 @@ def direct_episode():
     env = make_env(SIM["env"], SIM["resolution_mm"], SIM["dr_profile"], "newton", SIM["seed"])
     session = SimSession(env, SIM["resolution_mm"], SIM["dr_profile"], SIM["seed"])
     out = session.reset()
-    policy = policies.load("builtin:scripted")
+    policy = policies.load(policy_spec)
     amax = ACTION_MAX.astype(np.float64)
     steps = []
     while not out.done:
@@ -62,6 +61,12 @@ def direct_episode():
         steps.append(out.events[0])
     env.close()
     return steps
+
+
+@pytest.fixture(scope="module")
+def direct_episode():
+    """The scripted scoop's first episode without ROS."""
+    return run_direct("builtin:scripted")
 
 
 def run_one_episode(probe, timeout=120.0):
@@ -114,6 +119,28 @@ def test_sim_and_policy_round_trip_processed(ros, direct_episode):
     assert end["success"] is direct_episode[-1]["success"] is True  # the oracle lifts this rock
     assert end["return"] == pytest.approx(direct_episode[-1]["return"], abs=1e-3)
     assert len(clocks) >= 128
+
+
+def test_history_policy_file_round_trip(ros, tmp_path):
+    """A policy file whose MLP takes the last 4 observations acts through the node exactly as directly:
+    the node feeds one observation per step and the file keeps the history (docs/contract.md)."""
+    from prpd_policy_node.policy_node import PolicyNode
+    from prpd_sim_node.sim_node import SimNode
+
+    from prpd_core.ros.random_policy import write_random_policy
+
+    path = tmp_path / "history.npz"
+    write_random_policy(path, arch="mlp", hidden=(32,), seed=5, obs_history=4)
+    direct = run_direct(str(path))
+    ros.add(SimNode(context=ros.context, parameter_overrides=params(**SIM, mode="lockstep")))
+    ros.add(PolicyNode(context=ros.context, parameter_overrides=params(
+        policy=str(path), trigger="on_input", use_sim_time=True)))
+    evs, poses = run_one_episode(ros.node("probe"))
+    steps, _ = check_steps(evs, poses)
+    node_actions = np.array([e["action"] for e in steps])
+    direct_actions = np.array([e["action"] for e in direct[:-1]])
+    assert np.abs(node_actions - direct_actions).max() < 1e-4
+    assert np.abs(np.diff(node_actions, axis=0)).max() > 1e-3  # the random network does move the bucket
 
 
 @pytest.mark.parametrize("renderer", ["scene", "standin"])

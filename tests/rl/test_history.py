@@ -14,7 +14,7 @@ from prpd_core.rl.checkpoint import load_checkpoint
 from prpd_core.rl.history import HistoryVecEnv, shift_in, widen_history
 from prpd_core.rl.networks import ActorCritic, QNetwork
 from prpd_core.rl.policy_file import PolicyFileError, load_policy, save_policy
-from prpd_core.rl.runner import Runner
+from prpd_core.rl.runner import Runner, export_checkpoint
 from prpd_core.toy import LAYOUT as TOY_LAYOUT
 from prpd_core.toy import HeatRodConfig, HeatRodVecEnv
 from tests.rl.conftest import toy_config
@@ -103,6 +103,9 @@ def test_warm_start_widens_trains_and_writes_a_policy_that_keeps_its_history(tmp
         assert np.allclose(policy.act(obs), policy.act_batch(history[None])[0]), i
     policy.reset()
     assert np.allclose(policy.act(frames[4]), policy.act_batch(np.tile(frames[4], 3)[None])[0])
+    exported = load_policy(export_checkpoint(tmp_path / "tuned", tmp_path / "exported.npz"), TOY_LAYOUT)
+    assert exported.obs_history == 3
+    assert np.array_equal(exported.act_batch(history[None]), policy.act_batch(history[None]))
     with pytest.raises(ValueError, match=rf"shape \({frame},\)"):
         policy.act(history)
 

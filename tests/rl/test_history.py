@@ -115,7 +115,7 @@ def test_warm_start_widens_trains_and_writes_a_policy_that_keeps_its_history(tmp
     assert line.startswith("success ") and "/16)" in line
 
 
-def test_bad_histories_are_refused(tmp_path) -> None:
+def test_bad_histories_are_refused_and_old_files_have_none(tmp_path) -> None:
     with pytest.raises(PrpdError, match=r"policy\.obs_history must be an integer in \[1, 32\]"):
         toy_config(policy={"obs_history": 0})
     with pytest.raises(PrpdError, match="lstm has its own memory"):
@@ -125,6 +125,11 @@ def test_bad_histories_are_refused(tmp_path) -> None:
     narrower = toy_config(policy={"obs_history": 2}, warm_start={"checkpoint": str(source / "checkpoint.pt")})
     with pytest.raises(PrpdError, match=r"policy\.obs_history \(4 frames, this run 2\)"):
         Runner(narrower, tmp_path / "a")
+    old_file = ActorCritic(4, 1, hidden=(4,))
+    arch = old_file.architecture()
+    del arch["obs_history"]  # as in every policy file written before 2026-12-14
+    save_policy(tmp_path / "old.npz", old_file.state_dict(), arch, TOY_LAYOUT, [1.0], {})
+    assert load_policy(tmp_path / "old.npz", expected_layout=TOY_LAYOUT).obs_history == 1
     ac = ActorCritic(9, 1, hidden=(4,), obs_history=3)
     arch = dict(ac.architecture(), obs_history=2)  # 9 inputs are not 2 whole observations
     save_policy(tmp_path / "p.npz", ac.state_dict(), arch, TOY_LAYOUT, [1.0], {})

@@ -27,8 +27,13 @@ import torch
 
 
 def policy_fns(policy: str, num_envs: int):
-    """(act(obs batch) -> action batch, reset()) for a policy file or a built-in."""
+    """(act(obs batch) -> action batch, reset(), obs_history) for a policy file or a built-in.
+
+    ``obs_history`` is how many stacked observations ``act`` takes: wrap the env with
+    ``prpd_core.rl.history.with_history`` (1 for the built-ins)."""
     from prpd_core.ros import policies
+
+    obs_history = 1
 
     if policy == "builtin:scripted":
         from prpd_core.sim.scripted import ScriptedScoop
@@ -51,16 +56,8 @@ def policy_fns(policy: str, num_envs: int):
         act = lambda obs: torch.as_tensor(lp.act_batch(obs.cpu().numpy()), dtype=torch.float32)  # noqa: E731
 
         reset = lp.reset  # a fresh recurrent state per round
-    return act, reset
-
-
-def obs_history_of(policy: str) -> int:
-    """How many stacked observations a policy file's network takes (1 for the built-ins)."""
-    if policy.startswith("builtin:"):
-        return 1
-    from prpd_core.rl.policy_file import read_policy_meta
-
-    return int(read_policy_meta(policy)["architecture"].get("obs_history", 1))
+        obs_history = lp.obs_history
+    return act, reset, obs_history
 
 
 def direct_success(policy: str, resolution: float, episodes: int, dr: str, seed: int, num_envs: int) -> dict:
@@ -68,9 +65,9 @@ def direct_success(policy: str, resolution: float, episodes: int, dr: str, seed:
     from prpd_core.rl.history import with_history
     from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
 
+    act, reset, obs_history = policy_fns(policy, num_envs)
     env = with_history(ExcavationVecEnv(EnvConfig(resolution_mm=resolution, num_envs=num_envs, dr_profile=dr,
-                                                  seed=seed)), obs_history_of(policy))
-    act, reset = policy_fns(policy, num_envs)
+                                                  seed=seed)), obs_history)
     t0 = time.monotonic()
     succ, n = run_episodes(env, act, episodes, reset)
     env.close()
@@ -80,10 +77,12 @@ def direct_success(policy: str, resolution: float, episodes: int, dr: str, seed:
 
 def paired_outcomes(policy: str, resolution: float, episodes: int, dr: str, seed: int) -> list[bool]:
     """Per-episode success of the direct env with the sim node's configuration (num_envs 1, its seed)."""
+    from prpd_core.rl.history import with_history
     from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
 
-    env = ExcavationVecEnv(EnvConfig(resolution_mm=resolution, num_envs=1, dr_profile=dr, seed=seed))
-    act, reset = policy_fns(policy, 1)
+    act, reset, obs_history = policy_fns(policy, 1)
+    env = with_history(ExcavationVecEnv(EnvConfig(resolution_mm=resolution, num_envs=1, dr_profile=dr, seed=seed)),
+                       obs_history)
     out: list[bool] = []
     with torch.no_grad():
         obs = env.reset()  # as the sim node's first /prpd/reset does

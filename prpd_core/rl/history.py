@@ -35,7 +35,6 @@ class HistoryVecEnv:
         if length < 1:
             raise ValueError(f"history length must be >= 1, got {length}")
         self.env, self.length = env, length
-        self.frame_obs = env.num_obs
         self.num_obs = env.num_obs * length
         self._history: torch.Tensor | None = None
 

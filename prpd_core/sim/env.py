@@ -34,6 +34,8 @@ class EnvConfig:
     seed: int = 0
     episode_steps: int = EPISODE_STEPS
     reward_floor: float = task.REWARD_FLOOR
+    held_bonus: float = 0.0
+    seat_offset_penalty: float = 0.0
 
     def validated(self) -> EnvConfig:
         """Return self after checking every field, raising a one-line error naming a bad value."""
@@ -47,6 +49,10 @@ class EnvConfig:
             raise PrpdError(f"episode_steps must be a positive integer, got {self.episode_steps!r}")
         if not (isinstance(self.reward_floor, int | float) and -1.0 <= self.reward_floor <= 0.0):
             raise PrpdError(f"reward_floor must be a number in [-1, 0] m, got {self.reward_floor!r}")
+        for name, high in (("held_bonus", 1.0), ("seat_offset_penalty", 100.0)):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and 0.0 <= value <= high):
+                raise PrpdError(f"{name} must be a number in [0, {high:g}], got {value!r}")
         check_device(self.device)
         return self
 
@@ -126,27 +132,29 @@ class ExcavationVecEnv:
         self.backend.step(self.bucket_target, AGENT_DT)
         self.bucket_target = self.backend.bucket_pose.astype(np.float32)  # the torque limit may hold it back
         self.episode_step += 1
-        rock_pos, _ = self.backend.rock_pose()
+        truth = self.ground_truth()
+        rock_pos = truth["rock_pos"]
         if not np.all(np.isfinite(rock_pos)):
             raise PrpdError("the physics produced a non-finite rock state; lower the time step")
+        succ = task.success(rock_pos, truth["rock_in_bucket"], truth["bucket_pose"], self.scenes, self.bucket)
         reward = task.reward(rock_pos[:, 2], self._rock_start_z, self.config.reward_floor)
+        if self.config.held_bonus or self.config.seat_offset_penalty:
+            reward = reward + task.held_shaping(succ, rock_pos, truth["bucket_pose"], truth["rock_in_bucket"],
+                                                self.config.held_bonus, self.config.seat_offset_penalty)
         rewards = torch.as_tensor(reward, dtype=torch.float32, device=self.device)
         self._note_lost_rocks(rock_pos)
         done = self.episode_step >= self.max_episode_length
         dones = torch.full((self.num_envs,), done, dtype=torch.bool, device=self.device)
         extras: dict = {"time_outs": dones.clone()}
         if done:
-            truth = self.ground_truth()
-            succ = task.success(truth["rock_pos"], truth["rock_in_bucket"], truth["bucket_pose"], self.scenes,
-                                self.bucket)
             extras["success"] = torch.as_tensor(succ, device=self.device)
-            extras["final_observation"] = self._observe()
+            extras["final_observation"] = self._observation(truth)
             extras["episode"] = {"success": float(succ.mean()), "final_rock_height": float(rock_pos[:, 2].mean()),
                                  "rock_lost": int(self._lost.sum())}
             self._obs = self.reset()
         else:
             extras["success"] = torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
-            self._obs = self._observe()
+            self._obs = self._observation(truth)
         return self._obs, rewards, dones, extras
 
     def close(self) -> None:
@@ -180,7 +188,9 @@ class ExcavationVecEnv:
         }
 
     def _observe(self) -> torch.Tensor:
-        truth = self.ground_truth()
+        return self._observation(self.ground_truth())
+
+    def _observation(self, truth: dict[str, np.ndarray]) -> torch.Tensor:
         obs = task.observe(truth["rock_pos"], truth["rock_quat"], truth["rock_in_bucket"], truth["bucket_pose"],
                            self.params, self.rng)
         return torch.as_tensor(obs, device=self.device)

@@ -59,6 +59,18 @@ def reward(rock_z: np.ndarray, start_z: np.ndarray, floor: float = REWARD_FLOOR)
     return np.maximum(rock_z - start_z, floor)
 
 
+def held_shaping(success_now: np.ndarray, rock_pos: np.ndarray, bucket_pose: np.ndarray, in_bucket: np.ndarray,
+                 held_bonus: float, seat_offset_penalty: float) -> np.ndarray:
+    """Optional reward terms beyond the paper's (both 0 by default; docs/decisions.md, "Held-rock shaping").
+
+    ``held_bonus`` [m per step] is paid while the success condition holds at that step;
+    ``seat_offset_penalty`` [per m] costs the rock's sideways distance from the fork's centre line while it
+    is on the fork. Inputs are (N,) success and in-bucket flags and (N, 3) / (N, 4) rock and bucket poses.
+    """
+    offset = np.abs(to_bucket_frame(rock_pos, bucket_pose)[:, 1])
+    return held_bonus * success_now - seat_offset_penalty * offset * in_bucket
+
+
 def bucket_lowest_z(bucket_pose: np.ndarray, bucket: BucketGeometry) -> np.ndarray:
     """Lowest height of the tines (root or tip) for (N, 4) bucket poses."""
     tip_z = bucket_pose[:, 2] - np.sin(bucket_pose[:, 3]) * bucket.tine_length

@@ -6,6 +6,7 @@ import torch
 
 from prpd_core.contract import ACTION_MAX, NUM_ACTIONS, NUM_OBS, WORKSPACE
 from prpd_core.errors import PrpdError
+from prpd_core.sim import task
 from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
 from prpd_core.sim.scripted import ScriptedScoop
 
@@ -96,6 +97,35 @@ def test_bad_config_is_a_one_line_error_naming_the_value(field, value, needle):
     with pytest.raises(PrpdError) as err:
         EnvConfig(**{field: value}).validated()
     assert needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_held_shaping_adds_to_the_paper_reward_along_a_scripted_scoop():
+    """The same seeded scoop with and without shaping: rewards differ by the terms worked from the truth."""
+    base = {"resolution_mm": 70.0, "num_envs": 2, "dr_profile": "nominal", "seed": 3, "episode_steps": 200}
+    plain, shaped = ExcavationVecEnv(EnvConfig(**base)), ExcavationVecEnv(
+        EnvConfig(**base, held_bonus=0.2, seat_offset_penalty=2.0))
+    scoop = ScriptedScoop(2)
+    obs = plain.get_observations()
+    held_steps = 0
+    for _ in range(110):
+        action = scoop.act(obs.numpy())
+        obs, r_plain, _, _ = plain.step(action)
+        _, r_shaped, _, _ = shaped.step(action)
+        truth = shaped.ground_truth()
+        held = task.success(truth["rock_pos"], truth["rock_in_bucket"], truth["bucket_pose"], shaped.scenes,
+                            shaped.bucket)
+        offset = np.abs(task.to_bucket_frame(truth["rock_pos"], truth["bucket_pose"])[:, 1])
+        expected = 0.2 * held - 2.0 * offset * truth["rock_in_bucket"]
+        np.testing.assert_allclose((r_shaped - r_plain).numpy(), expected, atol=1e-5)
+        held_steps += int(held.sum())
+    assert held_steps > 0  # the scoop lifted a rock clear, so the bonus was paid
+
+
+@pytest.mark.parametrize(("field", "value"), [("held_bonus", -0.1), ("held_bonus", 2.0),
+                                              ("seat_offset_penalty", float("nan")), ("seat_offset_penalty", "1")])
+def test_held_shaping_weights_outside_their_range_are_refused(field, value):
+    with pytest.raises(PrpdError, match=field):
+        EnvConfig(**{field: value}).validated()
 
 
 @pytest.mark.parametrize("floor", [0.5, -2.0, float("nan"), "0"])

@@ -91,3 +91,14 @@ def test_to_bucket_frame_follows_the_tines() -> None:
     normal = np.array([np.sin(pitch), 0.0, np.cos(pitch)])    # tine normal in the tray frame
     point = pose[:, :3] + 0.05 * along + 0.01 * normal + np.array([0.0, 0.02, 0.0])
     np.testing.assert_allclose(task.to_bucket_frame(point, pose), [[0.05, 0.02, 0.01]], atol=1e-12)
+
+
+def test_held_shaping_pays_held_steps_and_costs_the_sideways_seat_offset() -> None:
+    """Worked by hand: level bucket at the origin; rocks 30 mm left, 10 mm right and off the fork."""
+    pose = np.zeros((3, 4))
+    rock = np.array([[0.05, 0.03, 0.02], [0.05, -0.01, 0.02], [0.05, 0.20, 0.02]])
+    held = np.array([True, True, False])
+    on_fork = np.array([True, True, False])
+    shaped = task.held_shaping(held, rock, pose, on_fork, held_bonus=0.2, seat_offset_penalty=2.0)
+    np.testing.assert_allclose(shaped, [0.2 - 2.0 * 0.03, 0.2 - 2.0 * 0.01, 0.0], atol=1e-12)
+    assert np.all(task.held_shaping(held, rock, pose, on_fork, 0.0, 0.0) == 0.0)

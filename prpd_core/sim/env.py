@@ -47,14 +47,19 @@ class EnvConfig:
             raise PrpdError(f"num_envs must be a positive integer, got {self.num_envs!r}")
         if not isinstance(self.episode_steps, int) or self.episode_steps < 1:
             raise PrpdError(f"episode_steps must be a positive integer, got {self.episode_steps!r}")
-        if not (isinstance(self.reward_floor, int | float) and -1.0 <= self.reward_floor <= 0.0):
+        if not (_is_number(self.reward_floor) and -1.0 <= self.reward_floor <= 0.0):
             raise PrpdError(f"reward_floor must be a number in [-1, 0] m, got {self.reward_floor!r}")
         for name, high in (("held_bonus", 1.0), ("seat_offset_penalty", 100.0)):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and 0.0 <= value <= high):
+            if not (_is_number(value) and 0.0 <= value <= high):
                 raise PrpdError(f"{name} must be a number in [0, {high:g}], got {value!r}")
         check_device(self.device)
         return self
+
+
+def _is_number(value: object) -> bool:
+    """True for an int or float that is not a bool (YAML's ``true`` is no weight)."""
+    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def check_device(device: str) -> str:

@@ -122,13 +122,14 @@ def test_held_shaping_adds_to_the_paper_reward_along_a_scripted_scoop():
 
 
 @pytest.mark.parametrize(("field", "value"), [("held_bonus", -0.1), ("held_bonus", 2.0),
-                                              ("seat_offset_penalty", float("nan")), ("seat_offset_penalty", "1")])
+                                              ("seat_offset_penalty", float("nan")), ("seat_offset_penalty", "1"),
+                                              ("held_bonus", True)])
 def test_held_shaping_weights_outside_their_range_are_refused(field, value):
     with pytest.raises(PrpdError, match=field):
         EnvConfig(**{field: value}).validated()
 
 
-@pytest.mark.parametrize("floor", [0.5, -2.0, float("nan"), "0"])
+@pytest.mark.parametrize("floor", [0.5, -2.0, float("nan"), "0", False])
 def test_a_reward_floor_outside_minus_one_to_zero_is_refused(floor):
     with pytest.raises(PrpdError, match="reward_floor"):
         EnvConfig(reward_floor=floor).validated()

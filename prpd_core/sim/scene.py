@@ -49,7 +49,11 @@ _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 
 
 @dataclass(frozen=True)
 class BucketGeometry:
-    """Fork bucket: tines along +x from the root, a back plate along +z (bucket frame, metres)."""
+    """Fork bucket: tines along +x from the root, a back plate along +z (bucket frame, metres).
+
+    The paper gives no dimensions; these are this project's choice. The width matters: the CPU policy
+    scores 0.83 on this fork and 0.91 on a 160 mm one (docs/prpd.md, fourth session).
+    """
 
     tine_length: float = 0.12
     tine_width: float = 0.008

@@ -35,6 +35,10 @@ class EnvSection:
     device: str = "cpu"
     params: dict = field(default_factory=dict)
 
+    def __post_init__(self) -> None:
+        if self.task == "excavation":
+            self.params = _excavation_params(self.params)
+
     def validate(self) -> None:
         _choice("env.task", self.task, TASKS)
         _positive("env.num_envs", self.num_envs)
@@ -227,6 +231,17 @@ class RunConfig:
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+
+def _excavation_params(params: dict) -> dict:
+    """``params`` with the fork's geometry filled in, so that every run records the fork it trained on."""
+    from prpd_core.sim.scene import BucketGeometry  # numpy only: no physics engine is imported
+
+    try:
+        bucket = BucketGeometry.from_params(params.get("bucket", {}))
+    except (PrpdError, TypeError) as exc:
+        raise PrpdError(f"config: env.params: {exc}") from None
+    return {**params, "bucket": dataclasses.asdict(bucket)}
 
 
 def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:

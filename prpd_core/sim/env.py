@@ -7,7 +7,8 @@ environments that finish are reset automatically (see docs/contract.md, "Batched
 from __future__ import annotations
 
 import logging
-from dataclasses import asdict, dataclass
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import torch
@@ -36,6 +37,12 @@ class EnvConfig:
     reward_floor: float = task.REWARD_FLOOR
     held_bonus: float = 0.0
     seat_offset_penalty: float = 0.0
+    bucket: BucketGeometry = field(default_factory=BucketGeometry)
+    """The fork; a mapping of :class:`BucketGeometry` fields (as in YAML ``env.params``) is converted."""
+
+    def __post_init__(self) -> None:
+        if isinstance(self.bucket, Mapping):
+            object.__setattr__(self, "bucket", BucketGeometry.from_params(self.bucket))
 
     def validated(self) -> EnvConfig:
         """Return self after checking every field, raising a one-line error naming a bad value."""
@@ -53,6 +60,7 @@ class EnvConfig:
             value = getattr(self, name)
             if not (_is_number(value) and 0.0 <= value <= high):
                 raise PrpdError(f"{name} must be a number in [0, {high:g}], got {value!r}")
+        BucketGeometry.from_params(self.bucket)
         check_device(self.device)
         return self
 
@@ -74,15 +82,15 @@ def check_device(device: str) -> str:
     return device
 
 
-def make_backend(name: str, device: str, resolution_mm: float):
-    """The physics backend called ``name`` with its settings for Δ."""
+def make_backend(name: str, device: str, resolution_mm: float, bucket: BucketGeometry):
+    """The physics backend called ``name`` with its settings for Δ and the fork ``bucket``."""
     if name == "newton":
         from prpd_core.sim.newton_backend import NewtonBackend, settings_for
 
-        return NewtonBackend(device=device, settings=settings_for(resolution_mm))
+        return NewtonBackend(device=device, settings=settings_for(resolution_mm), bucket=bucket)
     from prpd_core.sim.pybullet_backend import PybulletBackend
 
-    return PybulletBackend(resolution_mm=resolution_mm)
+    return PybulletBackend(resolution_mm=resolution_mm, bucket=bucket)
 
 
 class ExcavationVecEnv:
@@ -97,9 +105,9 @@ class ExcavationVecEnv:
         self.max_episode_length = config.episode_steps
         self.resolution_mm = float(config.resolution_mm)
         self.device = torch.device(config.device)
-        self.bucket = BucketGeometry()
+        self.bucket = config.bucket
         self.rng = np.random.default_rng(config.seed)
-        self.backend = make_backend(config.backend, config.device, self.resolution_mm)
+        self.backend = make_backend(config.backend, config.device, self.resolution_mm, self.bucket)
         self.episode_step = 0
         self.scenes: list[Scene] = []
         self.params: list[EpisodeParams] = []

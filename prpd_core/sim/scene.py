@@ -8,7 +8,8 @@ here knows a physics engine: every backend builds its world from a :class:`Scene
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -51,17 +52,44 @@ _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 
 class BucketGeometry:
     """Fork bucket: tines along +x from the root, a back plate along +z (bucket frame, metres).
 
-    The paper gives no dimensions; these are this project's choice. The width matters: the CPU policy
-    scores 0.83 on this fork and 0.91 on a 160 mm one (docs/prpd.md, fourth session).
+    The paper gives no dimensions. The default is sized from its real rock set (up to 100 mm wide and
+    180 mm long, all held on the rig): 160 mm wide with 7 tines, 120 mm tines, an 80 mm back plate
+    (docs/decisions.md, "Fork geometry"). Configurable as ``env.params.bucket``.
     """
 
     tine_length: float = 0.12
     tine_width: float = 0.008
     tine_thickness: float = 0.006
-    tine_count: int = 5
-    width: float = 0.12
+    tine_count: int = 7
+    width: float = 0.16
     plate_height: float = 0.08
     plate_thickness: float = 0.006
+
+    @classmethod
+    def from_params(cls, params: BucketGeometry | Mapping[str, object]) -> BucketGeometry:
+        """A validated geometry from itself or a mapping of field names (missing fields: defaults)."""
+        if isinstance(params, BucketGeometry):
+            return params.validated()
+        if not isinstance(params, Mapping):
+            raise PrpdError(f"bucket must be a mapping of {', '.join(_BUCKET_FIELDS)}, got {params!r}")
+        unknown = sorted(set(params) - set(_BUCKET_FIELDS))
+        if unknown:
+            raise PrpdError(f"unknown bucket field(s) {', '.join(map(str, unknown))}; "
+                            f"known: {', '.join(_BUCKET_FIELDS)}")
+        return cls(**params).validated()
+
+    def validated(self) -> BucketGeometry:
+        """Return self after checking every size, raising a one-line error naming a bad one."""
+        for name, (low, high) in _BUCKET_RANGES_M.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not low <= value <= high:
+                raise PrpdError(f"bucket.{name} must be a number in [{low:g}, {high:g}] m, got {value!r}")
+        if isinstance(self.tine_count, bool) or not isinstance(self.tine_count, int) or self.tine_count < 2:
+            raise PrpdError(f"bucket.tine_count must be an integer >= 2, got {self.tine_count!r}")
+        if self.tine_count * self.tine_width >= self.width:
+            raise PrpdError(f"bucket: {self.tine_count} tines of {self.tine_width:g} m do not fit in a "
+                            f"{self.width:g} m wide fork")
+        return self
 
     def boxes(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """(centre, half extents) of every box of the bucket in its own frame."""
@@ -73,6 +101,11 @@ class BucketGeometry:
         plate_half = np.array([self.plate_thickness / 2, self.width / 2, self.plate_height / 2])
         boxes.append((np.array([-self.plate_thickness / 2, 0.0, self.plate_height / 2]), plate_half))
         return boxes
+
+
+_BUCKET_FIELDS = tuple(f.name for f in fields(BucketGeometry))
+_BUCKET_RANGES_M = {"tine_length": (0.04, 0.3), "tine_width": (0.002, 0.03), "tine_thickness": (0.002, 0.03),
+                    "width": (0.04, 0.4), "plate_height": (0.02, 0.2), "plate_thickness": (0.002, 0.03)}
 
 
 @dataclass(frozen=True)

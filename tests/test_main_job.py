@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from prpd_core.main_job import load_job_config
+from prpd_core.rl.policy_file import load_policy
 
 PRPD = [sys.executable, "-m", "prpd_core.cli"]
 
@@ -46,3 +47,14 @@ def test_main_job_trains_then_records_one_bag_per_trial(tmp_path):
     bags = json.loads((Path(job["evaluation"]) / "summary.json").read_text())["bags"]
     assert len(bags) == 2 and all(os.path.isdir(b) for b in bags)
     assert "success" in proc.stdout and bags[0] in proc.stdout
+    # The sim node simulated the fork the policy was trained on, and `prpd eval` can swap it.
+    trained = load_policy(out / "train" / "policy.npz").metadata["config"]["env"]["params"]["bucket"]
+    summary = json.loads((Path(job["evaluation"]) / "summary.json").read_text())
+    assert summary["bucket"] == trained
+    record = tmp_path / "narrow.json"
+    proc = subprocess.run([*PRPD, "eval", "--policy", str(out / "train" / "policy.npz"), "--resolution", "70",
+                           "--episodes", "2", "--bucket", "width=0.12", "--bucket", "tine_count=5",
+                           "--json", str(record)], capture_output=True, text=True, timeout=600, env=os.environ.copy())
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "fork 120 mm / 5 tines" in proc.stdout
+    assert json.loads(record.read_text())["bucket"] == {**trained, "width": 0.12, "tine_count": 5}

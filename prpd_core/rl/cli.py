@@ -45,6 +45,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ev.add_argument("--num-envs", type=int, default=0,
                     help="parallel environments (default min(episodes, 64))")
     ev.add_argument("--seed", type=int, default=12345)
+    ev.add_argument("--bucket", action="append", default=[], metavar="FIELD=VALUE",
+                    help="excavation: evaluate on another fork than the one the policy was trained on, e.g. "
+                    "--bucket width=0.12 --bucket tine_count=5 (fields of prpd_core.sim.scene.BucketGeometry, m)")
     ev.add_argument("--json", default=None, help="also write the result to this JSON file")
     ev.set_defaults(func=cmd_eval)
 
@@ -111,6 +114,12 @@ def cmd_eval(args: argparse.Namespace) -> int:
     policy = load_policy(args.policy, expected_layout=task_layout(task))
     env_cfg = dict(prov.get("config", {}).get("env", {}))
     env_cfg.update(task=task, dr_profile=args.dr)
+    if args.bucket:
+        if task != "excavation":
+            raise PrpdError(f"--bucket applies to the excavation task only (this policy is for {task!r})")
+        params = dict(env_cfg.get("params", {}))
+        params["bucket"] = {**params.get("bucket", {}), **_bucket_overrides(args.bucket)}
+        env_cfg["params"] = params
     trained_on = env_cfg.get("backend", "newton")
     backends = [None] if args.backend is None else ["newton", "pybullet"] if args.backend == "both" else [args.backend]
     known = {f.name for f in dataclasses.fields(EnvSection)}
@@ -129,6 +138,20 @@ def cmd_eval(args: argparse.Namespace) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(record, indent=2))
     return 0
+
+
+def _bucket_overrides(items: list[str]) -> dict[str, float | int]:
+    """``["width=0.12", "tine_count=5"]`` -> ``{"width": 0.12, "tine_count": 5}`` (checked by the env)."""
+    out: dict[str, float | int] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            out[name.strip()] = int(text) if text.strip().lstrip("-").isdigit() else float(text)
+        except ValueError:
+            raise PrpdError(f"--bucket takes FIELD=NUMBER, got {item!r}") from None
+    return out
 
 
 def _eval_one(args: argparse.Namespace, policy: LoadedPolicy, env_section: EnvSection, task: str) -> dict:
@@ -152,11 +175,13 @@ def _eval_one(args: argparse.Namespace, policy: LoadedPolicy, env_section: EnvSe
     line = (f"success {successes / n:.3f} ({successes}/{n}), 95% CI [{lo:.3f}, {hi:.3f}] at resolution "
             f"{args.resolution:g}, dr {args.dr}")
     if task == "excavation":
-        line += f", backend {env_section.backend}"
+        fork = env_section.params["bucket"]
+        line += f", backend {env_section.backend}, fork {fork['width'] * 1000:g} mm / {fork['tine_count']} tines"
     print(line)
     record = {"success_rate": successes / n, "successes": successes, "episodes": n, "ci95": [lo, hi],
               "resolution": args.resolution, "dr": args.dr, "policy_sha256": policy.sha256, "seed": args.seed,
               "task": task}
     if task == "excavation":
         record["backend"] = env_section.backend
+        record["bucket"] = env_section.params["bucket"]
     return record

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -113,3 +114,20 @@ class _Callable:
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         return self._p.act(obs)
+
+
+def trained_bucket(policy) -> dict | None:
+    """The fork geometry a policy file was trained on (its provenance), or None (built-ins, older files)."""
+    bucket = policy.metadata.get("config", {}).get("env", {}).get("params", {}).get("bucket")
+    if bucket is None:
+        return None
+    from prpd_core.sim.scene import BucketGeometry
+
+    return asdict(BucketGeometry.from_params(bucket))
+
+
+def default_bucket() -> dict:
+    """The simulator's default fork geometry, as a dict of :class:`BucketGeometry` fields."""
+    from prpd_core.sim.scene import BucketGeometry
+
+    return asdict(BucketGeometry())

@@ -9,7 +9,7 @@ env; the ground truth goes into the episode events.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import torch
@@ -20,8 +20,9 @@ from prpd_core.errors import PrpdError
 ENVS = ("excavation",)
 
 
-def make_env(env: str, resolution_mm: float, dr_profile: str, backend: str, seed: int):
-    """A one-environment VecEnv of the excavation simulator."""
+def make_env(env: str, resolution_mm: float, dr_profile: str, backend: str, seed: int,
+             bucket: dict | None = None):
+    """A one-environment VecEnv of the excavation simulator; ``bucket``: fork fields (default: the default fork)."""
     if env == "excavation":
         try:
             from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
@@ -35,6 +36,7 @@ def make_env(env: str, resolution_mm: float, dr_profile: str, backend: str, seed
                 backend=backend,
                 device="cpu",
                 seed=seed,
+                bucket=bucket or {},
             )
         )
     raise PrpdError(f"unknown env '{env}' (one of {', '.join(ENVS)})")
@@ -103,6 +105,7 @@ class SimSession:
             "seed": self.seed,
             "resolution_mm": self.resolution_mm,
             "dr_profile": self.dr_profile,
+            "bucket": asdict(self.env.bucket),
             "sim_time": self.sim_time,
             "obs": _rounded(obs),
             "truth": truth,

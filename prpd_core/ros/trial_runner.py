@@ -236,6 +236,9 @@ def run_eval(
     bags.mkdir(parents=True, exist_ok=True)
     sim_time = mode == "lockstep"
     common = {"use_sim_time": True}
+    bucket = policies.trained_bucket(pol)
+    source = "as the policy was trained" if bucket else "the simulator's default"
+    log(f"fork, {source}: " + ", ".join(f"{k} {v:g}" for k, v in (bucket or policies.default_bucket()).items()))
     overrides = {
         "sim": {
             "resolution_mm": float(resolution_mm),
@@ -244,6 +247,7 @@ def run_eval(
             "seed": int(seed),
             "mode": mode,
             "chain": chain,
+            **{f"bucket_{k}": v for k, v in (bucket or {}).items()},
         },
         "policy": {
             **common,
@@ -272,6 +276,7 @@ def run_eval(
         "chain": chain,
         "mode": mode,
         "backend": backend,
+        "bucket": bucket or policies.default_bucket(),
         "agent_dt": AGENT_DT,
         "episode_steps": EPISODE_STEPS,
     }

@@ -92,6 +92,11 @@ class PolicyNode(Node):
         self.get_logger().info(
             f"policy node up: policy={p['policy']} sha256={self.policy.sha256[:12]} trigger={p['trigger']}"
         )
+        fork = policies.trained_bucket(self.policy)
+        if fork is not None:  # on the rig, the bucket mounted should be this one
+            self.get_logger().info(
+                "trained on a fork " + ", ".join(f"{k} {v:g}" for k, v in fork.items()) + " (m; check the rig's bucket)"
+            )
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9

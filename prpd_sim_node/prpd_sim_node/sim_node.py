@@ -14,6 +14,8 @@ rig's bridge, bucket-state, force and rock detectors run in the loop (``rock_sou
 
 from __future__ import annotations
 
+from dataclasses import asdict
+
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
@@ -33,8 +35,15 @@ from prpd_core.ros.node_utils import declare, run
 from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY
 from prpd_core.ros.sim_session import SimSession, make_env
 from prpd_core.ros.topics import EVENT_QOS, TOPICS
+from prpd_core.sim.scene import BucketGeometry
 
 GRAVITY = 9.81
+BUCKET_DEFAULTS = asdict(BucketGeometry())
+BUCKET_PARAMS = {
+    f"bucket_{name}": (value, f"fork geometry: {name} [{'count' if isinstance(value, int) else 'm'}] "
+                              "(prpd_core.sim.scene.BucketGeometry; a trained policy records its own)")
+    for name, value in BUCKET_DEFAULTS.items()
+}
 
 
 class SimNode(Node):
@@ -75,6 +84,7 @@ class SimNode(Node):
                     "hardware chain: camera_color_optical_frame in tray [x y z qx qy qz qw]",
                 ),
                 "depth_noise_mm": (0.0, "hardware chain: std of the emulated depth noise [mm]"),
+                **BUCKET_PARAMS,
             },
         )
         if p["mode"] not in ("lockstep", "realtime"):
@@ -94,7 +104,8 @@ class SimNode(Node):
                 depth_noise_mm=float(p["depth_noise_mm"]),
                 seed=int(p["seed"]),
             )
-        env = make_env(p["env"], float(p["resolution_mm"]), p["dr_profile"], p["backend"], int(p["seed"]))
+        bucket = {name: p[f"bucket_{name}"] for name in BUCKET_DEFAULTS}
+        env = make_env(p["env"], float(p["resolution_mm"]), p["dr_profile"], p["backend"], int(p["seed"]), bucket)
         self.session = SimSession(
             env, float(p["resolution_mm"]), p["dr_profile"], int(p["seed"]), float(p["agent_dt"])
         )

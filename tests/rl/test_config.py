@@ -69,3 +69,15 @@ def test_yaml_errors(tmp_path) -> None:
         load_config(tmp_path / "bad.yaml")
     with pytest.raises(PrpdError, match="cannot read"):
         load_config(tmp_path / "missing.yaml")
+
+
+def test_excavation_runs_record_the_fork_they_train_on() -> None:
+    """The resolved config names the whole fork, the given fields over the defaults; a bad one is refused."""
+    cfg = config_from_dict({"env": {"task": "excavation", "params": {"bucket": {"width": 0.12, "tine_count": 5}}}})
+    fork = cfg.to_dict()["env"]["params"]["bucket"]
+    assert (fork["width"], fork["tine_count"], fork["tine_length"]) == (0.12, 5, 0.12)
+    assert "bucket" in config_from_dict({"env": {"task": "excavation"}}).env.params
+    assert "bucket" not in config_from_dict({"env": {"task": "toy"}}).env.params
+    with pytest.raises(PrpdError, match=r"env\.params: bucket\.width") as info:
+        config_from_dict({"env": {"task": "excavation", "params": {"bucket": {"width": -1}}}})
+    assert "\n" not in str(info.value)

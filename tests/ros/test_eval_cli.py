@@ -7,12 +7,14 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import asdict
 
 import pytest
 import yaml
 from rosbags.rosbag2 import Reader
 
 from prpd_core.ros.topics import CONTRACT_TOPICS, RIG_TOPICS
+from prpd_core.sim.scene import BucketGeometry
 
 CLI = [sys.executable, "-m", "prpd_core.ros.cli"]
 META_KEYS = ("policy_sha256", "resolution_mm", "dr_profile", "seed", "trial_index", "start_position", "outcome")
@@ -58,6 +60,7 @@ def test_eval_writes_one_bag_per_trial(tmp_path, chain):
         assert custom["prpd.resolution_mm"] == "70.0" and custom["prpd.dr_profile"] == "nominal"
     summary = json.loads((bags / "summary.json").read_text())
     assert summary["trials"] == trials and summary["completed"] == trials
+    assert summary["bucket"] == asdict(BucketGeometry())  # a built-in policy records no fork: the default
     assert (bags / "summary.csv").read_text().count("\n") == trials + 1
 
 

@@ -121,6 +121,20 @@ def test_sim_and_policy_round_trip_processed(ros, direct_episode):
     assert len(clocks) >= 128
 
 
+def test_sim_node_simulates_the_configured_fork(ros):
+    """The ``bucket_*`` parameters build the fork, and each episode's start event (so every bag) records it."""
+    from prpd_sim_node.sim_node import SimNode
+
+    ros.add(SimNode(context=ros.context, parameter_overrides=params(**SIM, bucket_width=0.12, bucket_tine_count=5)))
+    probe = ros.node("probe")
+    events = collect(probe, String, TOPICS["episode"], 50)
+    assert call(probe, Trigger, TOPICS["reset"], Trigger.Request(), timeout=60.0).success
+    assert wait_for(lambda: any(json.loads(m.data)["event"] == "start" for m in list(events)), 30.0)
+    start = next(e for e in (json.loads(m.data) for m in events) if e["event"] == "start")
+    assert (start["bucket"]["width"], start["bucket"]["tine_count"]) == (0.12, 5)
+    assert start["bucket"]["tine_length"] == 0.12  # not given: the default
+
+
 def test_history_policy_file_round_trip(ros, tmp_path):
     """A policy file whose MLP takes the last 4 observations acts through the node exactly as directly:
     the node feeds one observation per step and the file keeps the history (docs/contract.md)."""

@@ -8,6 +8,7 @@ from prpd_core.contract import ACTION_MAX, NUM_ACTIONS, NUM_OBS, WORKSPACE
 from prpd_core.errors import PrpdError
 from prpd_core.sim import task
 from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
+from prpd_core.sim.scene import BucketGeometry
 from prpd_core.sim.scripted import ScriptedScoop
 
 
@@ -133,3 +134,20 @@ def test_held_shaping_weights_outside_their_range_are_refused(field, value):
 def test_a_reward_floor_outside_minus_one_to_zero_is_refused(floor):
     with pytest.raises(PrpdError, match="reward_floor"):
         EnvConfig(reward_floor=floor).validated()
+
+
+@pytest.mark.parametrize("backend", ["newton", "pybullet"])
+def test_configured_fork_reaches_the_backend_and_the_task(backend):
+    """``bucket`` given as a mapping (as YAML writes it) is the fork both the engine and the success test use."""
+    env = _env(backend=backend, bucket={"width": 0.12, "tine_count": 5})
+    try:
+        assert env.bucket == env.backend.bucket == BucketGeometry(width=0.12, tine_count=5)
+        widths = sorted({round(2 * h[1], 4) for _, h in env.backend.bucket.boxes()})
+        assert widths[-1] == 0.12  # the back plate spans the configured width
+    finally:
+        env.close()
+
+
+def test_bad_fork_is_refused_before_any_physics():
+    with pytest.raises(PrpdError, match=r"bucket\.width"):
+        EnvConfig(bucket={"width": 1.0})

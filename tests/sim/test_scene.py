@@ -7,7 +7,7 @@ import pytest
 
 from prpd_core.errors import PrpdError
 from prpd_core.sim.randomization import PAPER_TABLE, sample_episode
-from prpd_core.sim.scene import check_resolution_mm, generate_scene, random_polycube
+from prpd_core.sim.scene import BucketGeometry, check_resolution_mm, generate_scene, random_polycube
 
 RESOLUTIONS = [70, 60, 50, 40, 30, 20, 10, 7.5]
 
@@ -111,3 +111,21 @@ def test_bad_resolution_is_one_line_error_naming_it(bad):
 def test_any_resolution_in_range_builds(ok):
     _, scene = _scene(ok)
     assert len(scene.soil_positions) >= 1
+
+
+def test_bucket_geometry_from_params_fills_defaults_and_keeps_given_fields():
+    fork = BucketGeometry.from_params({"width": 0.12, "tine_count": 5})
+    assert (fork.width, fork.tine_count, fork.tine_length) == (0.12, 5, BucketGeometry().tine_length)
+    assert BucketGeometry.from_params(fork) is fork
+
+
+@pytest.mark.parametrize(("params", "needle"), [
+    ({"width": 0.01}, "bucket.width"), ({"tine_length": float("nan")}, "bucket.tine_length"),
+    ({"width": True}, "bucket.width"), ({"plate_height": "tall"}, "bucket.plate_height"),
+    ({"tine_count": 1}, "tine_count"), ({"tine_count": 4.0}, "tine_count"),
+    ({"tine_count": 16, "width": 0.1}, "do not fit"), ({"widht": 0.1}, "widht"), (0.16, "mapping"),
+])
+def test_bad_bucket_geometry_is_a_one_line_error_naming_the_field(params, needle):
+    with pytest.raises(PrpdError) as err:
+        BucketGeometry.from_params(params)
+    assert needle in str(err.value) and "\n" not in str(err.value)

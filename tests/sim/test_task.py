@@ -102,3 +102,12 @@ def test_held_shaping_pays_held_steps_and_costs_the_sideways_seat_offset() -> No
     shaped = task.held_shaping(held, rock, pose, on_fork, held_bonus=0.2, seat_offset_penalty=2.0)
     np.testing.assert_allclose(shaped, [0.2 - 2.0 * 0.03, 0.2 - 2.0 * 0.01, 0.0], atol=1e-12)
     assert np.all(task.held_shaping(held, rock, pose, on_fork, 0.0, 0.0) == 0.0)
+
+
+def test_rock_in_bucket_follows_the_fork_width():
+    """A rock 70 mm beside the centre line sits on a 160 mm fork, not on a 120 mm one."""
+    bucket = np.array([[0.0, 0.0, 0.1, 0.0]])
+    rock = np.array([[0.06, 0.07, 0.13]])
+    wide, narrow = BucketGeometry(width=0.16, tine_count=7), BucketGeometry(width=0.12, tine_count=5)
+    assert task.rock_in_bucket(rock, bucket, np.array([0.025]), wide)[0]
+    assert not task.rock_in_bucket(rock, bucket, np.array([0.025]), narrow)[0]

@@ -50,9 +50,9 @@ class EnvConfig:
         check_profile(self.dr_profile)
         if self.backend not in BACKENDS:
             raise PrpdError(f"unknown backend {self.backend!r}; choose one of {', '.join(BACKENDS)}")
-        if not isinstance(self.num_envs, int) or self.num_envs < 1:
+        if not _is_count(self.num_envs):
             raise PrpdError(f"num_envs must be a positive integer, got {self.num_envs!r}")
-        if not isinstance(self.episode_steps, int) or self.episode_steps < 1:
+        if not _is_count(self.episode_steps):
             raise PrpdError(f"episode_steps must be a positive integer, got {self.episode_steps!r}")
         if not (_is_number(self.reward_floor) and -1.0 <= self.reward_floor <= 0.0):
             raise PrpdError(f"reward_floor must be a number in [-1, 0] m, got {self.reward_floor!r}")
@@ -68,6 +68,11 @@ class EnvConfig:
 def _is_number(value: object) -> bool:
     """True for an int or float that is not a bool (YAML's ``true`` is no weight)."""
     return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _is_count(value: object) -> bool:
+    """True for a positive int that is not a bool (YAML's ``true`` is no count)."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 1
 
 
 def check_device(device: str) -> str:

@@ -93,6 +93,7 @@ def test_wrong_action_shape_is_refused():
 @pytest.mark.parametrize(("field", "value", "needle"), [
     ("resolution_mm", 150.0, "150"), ("resolution_mm", float("nan"), "nan"), ("dr_profile", "wild", "wild"),
     ("backend", "bullet3", "bullet3"), ("device", "tpu:0", "tpu:0"), ("num_envs", 0, "num_envs"),
+    ("num_envs", True, "num_envs"), ("episode_steps", True, "episode_steps"), ("episode_steps", 2.5, "episode_steps"),
 ])
 def test_bad_config_is_a_one_line_error_naming_the_value(field, value, needle):
     with pytest.raises(PrpdError) as err:

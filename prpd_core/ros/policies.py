@@ -131,3 +131,8 @@ def default_bucket() -> dict:
     from prpd_core.sim.scene import BucketGeometry
 
     return asdict(BucketGeometry())
+
+
+def format_bucket(bucket: dict) -> str:
+    """One line naming every field of a fork geometry (metres; the tine count as a count)."""
+    return ", ".join(f"{k} {v:g}" for k, v in bucket.items())

@@ -236,9 +236,10 @@ def run_eval(
     bags.mkdir(parents=True, exist_ok=True)
     sim_time = mode == "lockstep"
     common = {"use_sim_time": True}
-    bucket = policies.trained_bucket(pol)
+    bucket = policies.trained_bucket(pol)  # None: the sim node keeps its default fork
+    simulated = bucket or policies.default_bucket()
     source = "as the policy was trained" if bucket else "the simulator's default"
-    log(f"fork, {source}: " + ", ".join(f"{k} {v:g}" for k, v in (bucket or policies.default_bucket()).items()))
+    log(f"fork, {source}: {policies.format_bucket(simulated)}")
     overrides = {
         "sim": {
             "resolution_mm": float(resolution_mm),
@@ -276,7 +277,7 @@ def run_eval(
         "chain": chain,
         "mode": mode,
         "backend": backend,
-        "bucket": bucket or policies.default_bucket(),
+        "bucket": simulated,
         "agent_dt": AGENT_DT,
         "episode_steps": EPISODE_STEPS,
     }

@@ -17,7 +17,7 @@ from prpd_core.contract import ACTION_MAX, AGENT_DT, EPISODE_STEPS, NUM_ACTIONS,
 from prpd_core.errors import PrpdError
 from prpd_core.sim import task
 from prpd_core.sim.randomization import EpisodeParams, check_profile, sample_episode
-from prpd_core.sim.scene import BucketGeometry, Scene, check_resolution_mm, generate_scene
+from prpd_core.sim.scene import BucketGeometry, Scene, check_resolution_mm, generate_scene, is_count, is_number
 
 BACKENDS = ("newton", "pybullet")
 log = logging.getLogger(__name__)
@@ -50,29 +50,19 @@ class EnvConfig:
         check_profile(self.dr_profile)
         if self.backend not in BACKENDS:
             raise PrpdError(f"unknown backend {self.backend!r}; choose one of {', '.join(BACKENDS)}")
-        if not _is_count(self.num_envs):
+        if not is_count(self.num_envs):
             raise PrpdError(f"num_envs must be a positive integer, got {self.num_envs!r}")
-        if not _is_count(self.episode_steps):
+        if not is_count(self.episode_steps):
             raise PrpdError(f"episode_steps must be a positive integer, got {self.episode_steps!r}")
-        if not (_is_number(self.reward_floor) and -1.0 <= self.reward_floor <= 0.0):
+        if not (is_number(self.reward_floor) and -1.0 <= self.reward_floor <= 0.0):
             raise PrpdError(f"reward_floor must be a number in [-1, 0] m, got {self.reward_floor!r}")
         for name, high in (("held_bonus", 1.0), ("seat_offset_penalty", 100.0)):
             value = getattr(self, name)
-            if not (_is_number(value) and 0.0 <= value <= high):
+            if not (is_number(value) and 0.0 <= value <= high):
                 raise PrpdError(f"{name} must be a number in [0, {high:g}], got {value!r}")
         BucketGeometry.from_params(self.bucket)
         check_device(self.device)
         return self
-
-
-def _is_number(value: object) -> bool:
-    """True for an int or float that is not a bool (YAML's ``true`` is no weight)."""
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _is_count(value: object) -> bool:
-    """True for a positive int that is not a bool (YAML's ``true`` is no count)."""
-    return isinstance(value, int) and not isinstance(value, bool) and value >= 1
 
 
 def check_device(device: str) -> str:

@@ -82,9 +82,9 @@ class BucketGeometry:
         """Return self after checking every size, raising a one-line error naming a bad one."""
         for name, (low, high) in _BUCKET_RANGES_M.items():
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not low <= value <= high:
+            if not (is_number(value) and low <= value <= high):
                 raise PrpdError(f"bucket.{name} must be a number in [{low:g}, {high:g}] m, got {value!r}")
-        if isinstance(self.tine_count, bool) or not isinstance(self.tine_count, int) or self.tine_count < 2:
+        if not (is_count(self.tine_count) and self.tine_count >= 2):
             raise PrpdError(f"bucket.tine_count must be an integer >= 2, got {self.tine_count!r}")
         if self.tine_count * self.tine_width >= self.width:
             raise PrpdError(f"bucket: {self.tine_count} tines of {self.tine_width:g} m do not fit in a "
@@ -133,6 +133,16 @@ class Scene:
         """Half the rock's vertical extent at rest."""
         return float(self.rock_cube_offsets[:, 2].max() - self.rock_cube_offsets[:, 2].min()
                      + self.resolution) / 2
+
+
+def is_number(value: object) -> bool:
+    """True for an int or float that is not a bool (YAML's ``true`` is no size or weight)."""
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def is_count(value: object) -> bool:
+    """True for a positive int that is not a bool (YAML's ``true`` is no count)."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 1
 
 
 def check_resolution_mm(resolution_mm: float) -> float:

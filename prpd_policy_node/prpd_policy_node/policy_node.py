@@ -95,7 +95,7 @@ class PolicyNode(Node):
         fork = policies.trained_bucket(self.policy)
         if fork is not None:  # on the rig, the bucket mounted should be this one
             self.get_logger().info(
-                "trained on a fork " + ", ".join(f"{k} {v:g}" for k, v in fork.items()) + " (m; check the rig's bucket)"
+                f"trained on a fork {policies.format_bucket(fork)} (m; check the rig's bucket)"
             )
 
     def now(self) -> float:

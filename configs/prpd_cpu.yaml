@@ -9,6 +9,9 @@
 # ΔR = 20 is coarser than the paper's 10 (the paper found 10 or less equally good, and coarse
 # intervals up to ~1.5x more samples), but each rung costs a fixed overhead of iterations to re-reach
 # the target, and three rungs fit the budget better than five.
+# Measured on the 160 mm fork (docs/prpd.md, sixth session): seed 1 reached the final target in 5,374 s
+# (Δ70 877 s, Δ50 293 s, Δ30 4,203 s; 1.65 M samples) and its policy scores 382/400 at Δ30 with the
+# paper's DR; seed 0 fell into a local optimum at Δ70 (levering the rock with a curled fork).
 # Middle target 0.9 (the paper's ablation: lower middle targets cost more samples later); final 0.95.
 # Reward: the simulator's default, the rock's rise above its start height floored at 0 (decisions.md).
 # Network: MLP (configs/prpd_cpu_lstm.yaml has the paper's recurrent network; its updates cost about the same).

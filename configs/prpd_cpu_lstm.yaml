@@ -23,7 +23,7 @@ schedule:
   middle_target: 0.9
   final_target: 0.95
   max_iterations: 400
-  max_wall_s: 9000         # hard stop at 2.5 h
+  max_wall_s: 7200         # the bar: the final target within about two hours on this machine
 ppo:
   num_steps: 128
   num_epochs: 5

@@ -17,6 +17,7 @@ from typing import Any
 import yaml
 
 from prpd_core.errors import PrpdError
+from prpd_core.values import is_number
 
 TASKS = ("excavation", "toy")
 MODES = ("prpd", "fixed", "mix")
@@ -291,7 +292,7 @@ def _coerce(name: str, value: Any, hint: Any) -> Any:
         if isinstance(value, int) and not isinstance(value, bool):
             return value
     elif hint is float:
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if is_number(value):
             return float(value)
     elif hint is str and isinstance(value, str):
         return value

@@ -6,6 +6,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from prpd_core.values import is_number
+
 
 class MetricsLog:
     """Append-only ``metrics.jsonl``; on resume, lines past the checkpoint's iteration are dropped."""
@@ -31,7 +33,7 @@ class MetricsLog:
         if self._tb is not None:
             step = int(record["iteration"])
             for key, value in record.items():
-                if isinstance(value, (int, float)) and not isinstance(value, bool) and key != "iteration":
+                if is_number(value) and key != "iteration":
                     self._tb.add_scalar(key, value, step)
 
     def close(self) -> None:

@@ -17,7 +17,8 @@ from prpd_core.contract import ACTION_MAX, AGENT_DT, EPISODE_STEPS, NUM_ACTIONS,
 from prpd_core.errors import PrpdError
 from prpd_core.sim import task
 from prpd_core.sim.randomization import EpisodeParams, check_profile, sample_episode
-from prpd_core.sim.scene import BucketGeometry, Scene, check_resolution_mm, generate_scene, is_count, is_number
+from prpd_core.sim.scene import BucketGeometry, Scene, check_resolution_mm, generate_scene
+from prpd_core.values import is_count, is_number
 
 BACKENDS = ("newton", "pybullet")
 log = logging.getLogger(__name__)

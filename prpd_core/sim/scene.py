@@ -16,6 +16,7 @@ import numpy as np
 from prpd_core.contract import WORKSPACE
 from prpd_core.errors import PrpdError
 from prpd_core.sim.randomization import EpisodeParams
+from prpd_core.values import is_count, is_number
 
 TRAY_WIDTH = 0.15
 """Inner side of the square tray [m]; the soil depth follows from the soil volume."""
@@ -133,16 +134,6 @@ class Scene:
         """Half the rock's vertical extent at rest."""
         return float(self.rock_cube_offsets[:, 2].max() - self.rock_cube_offsets[:, 2].min()
                      + self.resolution) / 2
-
-
-def is_number(value: object) -> bool:
-    """True for an int or float that is not a bool (YAML's ``true`` is no size or weight)."""
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def is_count(value: object) -> bool:
-    """True for a positive int that is not a bool (YAML's ``true`` is no count)."""
-    return isinstance(value, int) and not isinstance(value, bool) and value >= 1
 
 
 def check_resolution_mm(resolution_mm: float) -> float:

@@ -1,0 +1,13 @@
+"""Type tests for values read from YAML, ROS parameters or metrics, shared by the simulator and the trainer."""
+
+from __future__ import annotations
+
+
+def is_number(value: object) -> bool:
+    """True for an int or float that is not a bool (YAML's ``true`` is no size or weight)."""
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def is_count(value: object) -> bool:
+    """True for a positive int that is not a bool (YAML's ``true`` is no count)."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 1

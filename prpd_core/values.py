@@ -11,3 +11,9 @@ def is_number(value: object) -> bool:
 def is_count(value: object) -> bool:
     """True for a positive int that is not a bool (YAML's ``true`` is no count)."""
     return isinstance(value, int) and not isinstance(value, bool) and value >= 1
+
+
+def split_evenly(total: int, parts: int) -> list[int]:
+    """Split ``total`` items as evenly as possible over ``parts`` (earlier parts get the remainder)."""
+    base, extra = divmod(total, parts)
+    return [base + (1 if i < extra else 0) for i in range(parts)]

@@ -29,6 +29,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="continue from OUT/checkpoint.pt; the config may differ only in the budget "
                             "(schedule.max_iterations, schedule.max_wall_s)")
     train.add_argument("--seed", type=int, default=None, help="override the config's seed")
+    train.add_argument("--workers", type=int, default=None,
+                       help="simulator processes for the excavation envs (overrides env.workers; 0 = one per "
+                       "core). Same seed and workers: the same run; other workers: other scenes")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(func=cmd_train)
 
@@ -45,6 +48,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ev.add_argument("--num-envs", type=int, default=0,
                     help="parallel environments (default min(episodes, 64))")
     ev.add_argument("--seed", type=int, default=12345)
+    ev.add_argument("--workers", type=int, default=0,
+                    help="simulator processes the excavation envs are sharded over (default 0 = one per core)")
     ev.add_argument("--bucket", action="append", default=[], metavar="FIELD=VALUE",
                     help="excavation: evaluate on another fork than the one the policy was trained on, e.g. "
                     "--bucket width=0.12 --bucket tine_count=5 (fields of prpd_core.sim.scene.BucketGeometry, m)")
@@ -78,6 +83,9 @@ def cmd_train(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     if args.seed is not None:
         cfg = dataclasses.replace(cfg, seed=args.seed)
+    if args.workers is not None:
+        cfg = dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, workers=args.workers))
+        cfg.validate()
     out = Path(args.out)
     if not args.resume and (out / CHECKPOINT).exists():
         raise PrpdError(f"{out} already holds a run (checkpoint.pt); use --resume or another --out")
@@ -113,7 +121,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
         raise PrpdError(f"--backend applies to the excavation task only (this policy is for {task!r})")
     policy = load_policy(args.policy, expected_layout=task_layout(task))
     env_cfg = dict(prov.get("config", {}).get("env", {}))
-    env_cfg.update(task=task, dr_profile=args.dr)
+    env_cfg.update(task=task, dr_profile=args.dr, workers=args.workers)
     if args.bucket:
         if task != "excavation":
             raise PrpdError(f"--bucket applies to the excavation task only (this policy is for {task!r})")

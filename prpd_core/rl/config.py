@@ -17,6 +17,7 @@ from typing import Any
 import yaml
 
 from prpd_core.errors import PrpdError
+from prpd_core.machine import machine_cores
 from prpd_core.values import is_number
 
 TASKS = ("excavation", "toy")
@@ -34,15 +35,20 @@ class EnvSection:
     dr_profile: str = "paper"
     backend: str = "newton"
     device: str = "cpu"
+    workers: int = 0
+    """Simulator processes the environments are sharded over (excavation); 0 = one per core, resolved here."""
     params: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.task == "excavation":
             self.params = _excavation_params(self.params)
+        if self.workers == 0:
+            self.workers = machine_cores()
 
     def validate(self) -> None:
         _choice("env.task", self.task, TASKS)
         _positive("env.num_envs", self.num_envs)
+        _positive("env.workers", self.workers)
         _choice("env.dr_profile", self.dr_profile, ("nominal", "paper"))
 
 

@@ -15,6 +15,7 @@ import torch
 from prpd_core import contract
 from prpd_core.errors import PrpdError
 from prpd_core.rl.config import EnvSection
+from prpd_core.values import split_evenly
 
 
 class VecEnv(Protocol):
@@ -64,7 +65,8 @@ def make_env_factory(env: EnvSection) -> EnvFactory:
         def make_excavation(resolution: float, num_envs: int, seed: int) -> VecEnv:
             try:
                 # lazy: the simulator is optional for the trainer, the toy task and the tests
-                from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
+                from prpd_core.sim.env import EnvConfig
+                from prpd_core.sim.sharded import make_excavation_env
             except ImportError as exc:
                 raise PrpdError(f"the excavation simulator is not available: {exc}") from exc
             try:
@@ -72,16 +74,10 @@ def make_env_factory(env: EnvSection) -> EnvFactory:
                                 backend=env.backend, device=env.device, seed=seed, **env.params)
             except (TypeError, ValueError) as exc:
                 raise PrpdError(f"excavation env: {exc}") from exc
-            return ExcavationVecEnv(cfg)
+            return make_excavation_env(cfg, env.workers)
 
         return make_excavation
     raise PrpdError(f"unknown task {env.task!r} (known: excavation, toy)")
-
-
-def split_envs(num_envs: int, parts: int) -> list[int]:
-    """Split ``num_envs`` as evenly as possible over ``parts`` (earlier parts get the remainder)."""
-    base, extra = divmod(num_envs, parts)
-    return [base + (1 if i < extra else 0) for i in range(parts)]
 
 
 class ConcatVecEnv:
@@ -130,6 +126,6 @@ class ConcatVecEnv:
 
 def make_mix_env(make_env: EnvFactory, resolutions: list[float], num_envs: int, seed: int) -> ConcatVecEnv:
     """``num_envs`` split over ``resolutions``, one sub-env each (seeds seed, seed + 1, ...)."""
-    sizes = split_envs(num_envs, len(resolutions))
+    sizes = split_evenly(num_envs, len(resolutions))
     envs = [make_env(r, n, seed + i) for i, (r, n) in enumerate(zip(resolutions, sizes, strict=True))]
     return ConcatVecEnv(envs, resolutions)

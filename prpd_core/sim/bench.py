@@ -7,8 +7,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
+from prpd_core.sim.env import EnvConfig
 from prpd_core.sim.scripted import ScriptedScoop
+from prpd_core.sim.sharded import make_excavation_env
 
 
 @dataclass
@@ -17,10 +18,13 @@ class BenchRow:
 
     resolution_mm: float
     num_envs: int
+    workers: int = 1
     particles_per_env: float = float("nan")
     ms_per_step: float = float("nan")
     ms_per_sample: float = float("nan")
     ratio_to_coarsest: float = float("nan")
+    speedup_vs_one_worker: float = float("nan")
+    """Samples per second against the same (Δ, envs) with one worker, measured in the same run."""
     build_s: float = float("nan")
     skipped: str = ""
 
@@ -30,16 +34,16 @@ class BenchRow:
 
 
 def bench_pair(resolution_mm: float, num_envs: int, steps: int, backend: str, device: str,
-               budget_s: float) -> BenchRow:
+               budget_s: float, workers: int = 1) -> BenchRow:
     """Time ``steps`` agent steps of the scripted scoop (it digs under and lifts the rock, so the costly
-    rock-soil contacts and woken grains are in the timing); skip, with a reason, pairs that would exceed
-    ``budget_s``."""
-    row = BenchRow(resolution_mm, num_envs)
+    rock-soil contacts and woken grains are in the timing) with the envs sharded over ``workers``
+    processes; skip, with a reason, pairs that would exceed ``budget_s``."""
+    row = BenchRow(resolution_mm, num_envs, workers)
     start = time.perf_counter()
-    env = ExcavationVecEnv(EnvConfig(resolution_mm=resolution_mm, num_envs=num_envs, dr_profile="paper",
-                                     backend=backend, device=device, seed=0, episode_steps=10**9))
+    env = make_excavation_env(EnvConfig(resolution_mm=resolution_mm, num_envs=num_envs, dr_profile="paper",
+                                        backend=backend, device=device, seed=0, episode_steps=10**9), workers)
     row.build_s = time.perf_counter() - start
-    row.particles_per_env = float(np.mean([len(s.soil_positions) for s in env.scenes]))
+    row.particles_per_env = float(np.mean(env.describe()["particles_per_env"]))
     policy = ScriptedScoop(num_envs)
     obs = env.get_observations().numpy()
     probe = time.perf_counter()
@@ -61,9 +65,16 @@ def bench_pair(resolution_mm: float, num_envs: int, steps: int, backend: str, de
 
 
 def add_ratios(rows: list[BenchRow]) -> None:
-    """Per-sample cost of each Δ relative to the coarsest Δ measured at the same number of envs."""
+    """Per-sample cost of each Δ relative to the coarsest Δ at the same envs and workers, and the speed-up of
+    each worker count over one worker at the same Δ and envs."""
     for row in rows:
-        same_n = [r for r in rows if r.num_envs == row.num_envs and np.isfinite(r.ms_per_sample)]
-        if same_n and np.isfinite(row.ms_per_sample):
-            base = max(same_n, key=lambda r: r.resolution_mm)
-            row.ratio_to_coarsest = row.ms_per_sample / base.ms_per_sample
+        if not np.isfinite(row.ms_per_sample):
+            continue
+        same = [r for r in rows if (r.num_envs, r.workers) == (row.num_envs, row.workers)
+                and np.isfinite(r.ms_per_sample)]
+        base = max(same, key=lambda r: r.resolution_mm)
+        row.ratio_to_coarsest = row.ms_per_sample / base.ms_per_sample
+        one = [r for r in rows if (r.resolution_mm, r.num_envs, r.workers) == (row.resolution_mm, row.num_envs, 1)
+               and np.isfinite(r.ms_per_sample)]
+        if one:
+            row.speedup_vs_one_worker = one[0].ms_per_sample / row.ms_per_sample

@@ -14,6 +14,7 @@ from rich.progress import Progress
 from rich.table import Table
 
 from prpd_core.errors import PrpdError
+from prpd_core.machine import machine_cores
 from prpd_core.sim.scene import check_resolution_mm
 
 console = Console()
@@ -53,6 +54,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="comma-separated Δ in mm (default 70,...,10)")
     bench.add_argument("--envs", type=_int_list, default=[1, 16, 64], help="comma-separated batch sizes")
     bench.add_argument("--steps", type=int, default=50, help="timed agent steps per pair (default 50)")
+    bench.add_argument("--workers", type=_int_list, default=[1],
+                       help="comma-separated worker-process counts to shard the envs over (default 1); with "
+                       "several, each row also gives its speed-up over 1 worker (e.g. --workers 1,2)")
     bench.add_argument("--budget-s", type=float, default=120.0,
                        help="skip a pair whose build + steps would exceed this many seconds (default 120)")
     _common(bench)
@@ -93,8 +97,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     for r in args.resolutions:
         check_resolution_mm(r)
-    if args.steps < 1 or any(n < 1 for n in args.envs):
-        raise PrpdError("--steps and every --envs value must be positive")
+    if args.steps < 1 or any(n < 1 for n in args.envs) or any(w < 1 for w in args.workers):
+        raise PrpdError("--steps and every --envs and --workers value must be positive")
     t0 = time.perf_counter()
     from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
 
@@ -104,25 +108,29 @@ def cmd_bench(args: argparse.Namespace) -> int:
     first_run_s = time.perf_counter() - t0
     console.print(f"first environment + step (kernel compile or cache load): {first_run_s:.1f} s")
     rows = []
-    pairs = [(r, n) for n in args.envs for r in args.resolutions]
+    cases = [(r, n, w) for n in args.envs for r in args.resolutions for w in args.workers if w <= n]
     with Progress(console=console, transient=True) as progress:
-        task = progress.add_task("benchmark", total=len(pairs))
-        for r, n in pairs:
-            progress.update(task, description=f"Δ={r:g} mm, {n} envs")
-            rows.append(bench_pair(r, n, args.steps, args.backend, args.device, args.budget_s))
+        task = progress.add_task("benchmark", total=len(cases))
+        for r, n, w in cases:
+            progress.update(task, description=f"Δ={r:g} mm, {n} envs, {w} worker(s)")
+            rows.append(bench_pair(r, n, args.steps, args.backend, args.device, args.budget_s, w))
+            if not console.is_terminal:  # a log file gets one line per case
+                console.print(f"Δ={r:g} mm, {n} envs, {w} worker(s): {rows[-1].ms_per_sample:.2f} ms/sample "
+                              f"{rows[-1].skipped}")
             progress.advance(task)
     add_ratios(rows)
     table = Table(title=f"{args.backend} on {args.device} ({platform.processor() or platform.machine()}), "
                   f"{args.steps} steps per pair")
-    for col in ("Δ [mm]", "envs", "particles/env", "ms/step", "ms/sample", "÷ coarsest", "build s", "note"):
+    for col in ("Δ [mm]", "envs", "workers", "particles/env", "ms/step", "ms/sample", "÷ coarsest",
+                "× 1 worker", "build s", "note"):
         table.add_column(col, justify="right" if col != "note" else "left")
     for row in rows:
-        table.add_row(f"{row.resolution_mm:g}", str(row.num_envs), f"{row.particles_per_env:.0f}",
+        table.add_row(f"{row.resolution_mm:g}", str(row.num_envs), str(row.workers), f"{row.particles_per_env:.0f}",
                       f"{row.ms_per_step:.1f}", f"{row.ms_per_sample:.2f}", f"{row.ratio_to_coarsest:.2f}",
-                      f"{row.build_s:.2f}", row.skipped)
+                      f"{row.speedup_vs_one_worker:.2f}", f"{row.build_s:.2f}", row.skipped)
     console.print(table)
     _write_json(args.json, {"backend": args.backend, "device": args.device, "steps": args.steps,
-                            "first_run_s": first_run_s, "rows": [r.as_dict() for r in rows]})
+                            "cores": machine_cores(), "first_run_s": first_run_s, "rows": [r.as_dict() for r in rows]})
     return 0
 
 

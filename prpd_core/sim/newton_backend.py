@@ -36,6 +36,8 @@ class SolverSettings:
     sleep_speed: float = 0.05
     """Particles slower than this [m/s] for ``sleep_steps`` consecutive substeps have their velocity zeroed."""
     sleep_steps: int = 10
+    capture: bool = True
+    """Record the substep loop into a Warp graph once and replay it (bit-identical, less launch overhead)."""
 
 
 @wp.kernel
@@ -249,7 +251,11 @@ class NewtonBackend:
             state.body_f.assign(force)
         self.bucket_pose = np.array([s.bucket_start for s in scenes], dtype=np.float32)
         self._pose.assign(self.bucket_pose)
-        self._drive(np.zeros_like(self.bucket_pose), 1.0)
+        with wp.ScopedDevice(self.device):
+            self._increment = wp.zeros(self.num_envs, dtype=wp.vec4)
+            self._drive(self._increment, 1.0)
+        self._graphs: dict[tuple[float, int], tuple] = {}
+        """(dt, id of the starting state) -> (recorded graph, (state_0, state_1) after it)."""
 
     def _origin(self, env: int) -> np.ndarray:
         side = 8
@@ -297,12 +303,10 @@ class NewtonBackend:
         return body
 
     # ---------------------------------------------------------------- step
-    def _drive(self, increment: np.ndarray | wp.array, dt: float) -> None:
-        with wp.ScopedDevice(self.device):
-            inc = increment if isinstance(increment, wp.array) else wp.array(increment, dtype=wp.vec4)
-            wp.launch(_drive_bucket, dim=self.num_envs,
-                      inputs=[self.state_0.body_q, self.state_0.body_qd, self._bucket_body_wp, self._origin_wp,
-                              self._pose, inc, self._load, self._load_limit, dt])
+    def _drive(self, increment: wp.array, dt: float) -> None:
+        wp.launch(_drive_bucket, dim=self.num_envs,
+                  inputs=[self.state_0.body_q, self.state_0.body_qd, self._bucket_body_wp, self._origin_wp,
+                          self._pose, increment, self._load, self._load_limit, dt])
 
     def step(self, bucket_target: np.ndarray, duration: float) -> None:
         """Advance every world by ``duration`` seconds, moving the bucket linearly to ``bucket_target``.
@@ -310,39 +314,68 @@ class NewtonBackend:
         ``bucket_target`` is (N, 4) [x, y, z, pitch] in each world's tray frame. The kinematic bucket's
         pose and velocity are written before every substep (the solver does not move kinematic bodies);
         an axis whose rock load exceeds the limit is held back, so ``bucket_pose`` can lag the target.
+        With ``settings.capture`` the substep loop is recorded once into a Warp graph (CPU or CUDA) and
+        replayed: the same kernels on the same buffers, without Python's per-launch cost.
         """
-        cfg = self.settings
-        dt = duration / cfg.substeps
-        model, contacts = self.model, self.contacts
-        increment = (np.asarray(bucket_target, dtype=np.float32) - self.bucket_pose) / cfg.substeps
+        dt = duration / self.settings.substeps
+        increment = (np.asarray(bucket_target, dtype=np.float32) - self.bucket_pose) / self.settings.substeps
         with wp.ScopedDevice(self.device):
-            inc = wp.array(increment, dtype=wp.vec4)
-            for _ in range(cfg.substeps):
-                self._drive(inc, dt)
-                self.pipeline.collide(self.state_0, contacts)
-                self.solver.step(self.state_0, self.state_1, self.control, contacts, dt,
-                                 observables=self.observables)
-                self.state_0, self.state_1 = self.state_1, self.state_0
-                lim = ROCK_SPEED_LIMIT
-                wp.launch(_limit_rock_speed, dim=self.num_envs,
-                          inputs=[self._rock_body_wp, self.state_0.body_qd, lim.rise, lim.horizontal, lim.spin])
-                self._load.zero_()
-                wp.launch(_bucket_load, dim=contacts.rigid_contact_max,
-                          inputs=[contacts.rigid_contact_count, contacts.rigid_contact_shape0,
-                                  contacts.rigid_contact_shape1, self.observables.contact_f, model.shape_body,
-                                  self._body_env, self._body_is_bucket, self._load])
-                if model.particle_count and cfg.sleep_steps > 0:
-                    self._awake.zero_()
-                    wp.launch(_wake_rock_contacts, dim=contacts.soft_contact_max,
-                              inputs=[contacts.soft_contact_count, contacts.soft_contact_particle,
-                                      contacts.soft_contact_shape, model.shape_body, self.state_0.body_qd,
-                                      self._awake, cfg.sleep_speed])
-                    wp.launch(_sleep_particles, dim=model.particle_count,
-                              inputs=[self.state_0.particle_qd, model.particle_mass, model.particle_inv_mass,
-                                      self._calm, self._awake, cfg.sleep_speed, cfg.sleep_steps])
+            self._increment.assign(increment)
+            if self.settings.capture:
+                self._replay_substeps(dt)
+            else:
+                self._substeps(dt)
             # Leave the bucket at its final pose with zero velocity between agent steps.
-            self._drive(np.zeros((self.num_envs, 4), dtype=np.float32), dt)
+            self._increment.zero_()
+            self._drive(self._increment, dt)
         self.bucket_pose = self._pose.numpy().copy()
+
+    def _replay_substeps(self, dt: float) -> None:
+        """Run the substep loop as a graph recorded for this time step and starting state buffer.
+
+        Recording does not run the kernels; it is done on first use. An odd substep count ends on the other
+        state buffer, so each starting buffer gets its own graph.
+        """
+        start = (self.state_0, self.state_1)
+        key = (dt, id(self.state_0))
+        if key not in self._graphs:
+            wp.capture_begin()
+            try:
+                self._substeps(dt)
+            finally:
+                graph = wp.capture_end()
+            self._graphs[key] = (graph, (self.state_0, self.state_1))
+            self.state_0, self.state_1 = start
+        graph, end = self._graphs[key]
+        wp.capture_launch(graph)
+        self.state_0, self.state_1 = end
+
+    def _substeps(self, dt: float) -> None:
+        """Every substep of one agent step: drive the bucket, collide, solve, bound the rock, bucket load,
+        sleep and wake the soil."""
+        cfg, model, contacts = self.settings, self.model, self.contacts
+        lim = ROCK_SPEED_LIMIT
+        for _ in range(cfg.substeps):
+            self._drive(self._increment, dt)
+            self.pipeline.collide(self.state_0, contacts)
+            self.solver.step(self.state_0, self.state_1, self.control, contacts, dt, observables=self.observables)
+            self.state_0, self.state_1 = self.state_1, self.state_0
+            wp.launch(_limit_rock_speed, dim=self.num_envs,
+                      inputs=[self._rock_body_wp, self.state_0.body_qd, lim.rise, lim.horizontal, lim.spin])
+            self._load.zero_()
+            wp.launch(_bucket_load, dim=contacts.rigid_contact_max,
+                      inputs=[contacts.rigid_contact_count, contacts.rigid_contact_shape0,
+                              contacts.rigid_contact_shape1, self.observables.contact_f, model.shape_body,
+                              self._body_env, self._body_is_bucket, self._load])
+            if model.particle_count and cfg.sleep_steps > 0:
+                self._awake.zero_()
+                wp.launch(_wake_rock_contacts, dim=contacts.soft_contact_max,
+                          inputs=[contacts.soft_contact_count, contacts.soft_contact_particle,
+                                  contacts.soft_contact_shape, model.shape_body, self.state_0.body_qd,
+                                  self._awake, cfg.sleep_speed])
+                wp.launch(_sleep_particles, dim=model.particle_count,
+                          inputs=[self.state_0.particle_qd, model.particle_mass, model.particle_inv_mass,
+                                  self._calm, self._awake, cfg.sleep_speed, cfg.sleep_steps])
 
     def bucket_load(self) -> np.ndarray:
         """The rock's contact force on each bucket in the last substep (N, 3) [N], world axes."""

@@ -19,6 +19,10 @@ WORLD_SPACING = 1.0
 """Distance between neighbouring worlds [m] (far beyond any particle or bucket reach)."""
 BUCKET_LOAD_LIMIT = 30.0
 """Contact load [N] per axis above which the arm's torque limit holds the bucket back (x DR torque weight)."""
+HASH_GRID_MAX_CELLS = 128**3
+"""Newton's default particle hash grid (128³ cells), cleared at every substep: the most cells we allow."""
+PARTICLE_REGION = 0.35
+"""Half side [m] around each world's origin, and height above it, that holds its particles (tray, spills)."""
 RIGID_GAP = 0.01
 """Speculative contact distance [m]; Newton's 0.1 m default makes hundreds of idle contacts per rock."""
 GROUP_STATIC, GROUP_BUCKET, GROUP_ROCK = 1, 2, -1  # rock (-1) meets both; bucket (2) meets the rock only
@@ -205,6 +209,7 @@ class NewtonBackend:
             particle_world.extend([env] * n)
             builder.end_world()
         model = builder.finalize(device=self.device)
+        self._size_particle_grid(model, np.array(origins), scenes[0].resolution if scenes else 1.0)
         model.particle_mu = 1.0
         model.soft_contact_mu = 1.0
         self.model = model
@@ -256,6 +261,25 @@ class NewtonBackend:
             self._drive(self._increment, 1.0)
         self._graphs: dict[tuple[float, int], tuple] = {}
         """(dt, id of the starting state) -> (recorded graph, (state_0, state_1) after it)."""
+
+    def _size_particle_grid(self, model, origins: np.ndarray, resolution: float) -> None:
+        """Replace Newton's 128³ particle hash grid by one that spans the worlds' particle regions.
+
+        XPBD rebuilds the grid at every substep, and a rebuild clears every cell: 128³ cells cost ~1 ms,
+        90 % of an agent step at Δ70 with one env. A grid with one cell per Δ over the occupied box (capped
+        at 128³ cells, beyond which cells wrap and alias as before) finds the same neighbours.
+        """
+        if model.particle_count < 2:
+            return
+        low = origins.min(axis=0) - PARTICLE_REGION
+        high = origins.max(axis=0) + PARTICLE_REGION
+        cells = np.ceil((high - low) / resolution).astype(int) + 2  # the search radius is Δ (2 radii)
+        excess = float(np.prod(cells)) / HASH_GRID_MAX_CELLS
+        if excess > 1.0:
+            cells[:2] = np.maximum(1, np.floor(cells[:2] / np.sqrt(excess))).astype(int)
+        with wp.ScopedDevice(self.device):
+            model.particle_grid = wp.HashGrid(*(int(c) for c in cells))
+            model.particle_grid.reserve(model.particle_count)
 
     def _origin(self, env: int) -> np.ndarray:
         side = 8

@@ -37,8 +37,8 @@ run: $(STAMP)  ## the main job on the embedded default
 lint: $(STAMP)  ## ruff
 	$(BIN)/ruff check .
 
-bench: $(STAMP)  ## simulator benchmark table (all resolutions, 1/16/64 envs)
-	$(BIN)/prpd sim bench --resolutions 70,60,50,40,30,20,10 --envs 1,16,64 --steps 50 --json runs/bench/sim_bench.json
+bench: $(STAMP)  ## simulator benchmark table (all resolutions, 64/128 envs, 1 and 2 workers)
+	$(BIN)/prpd sim bench --resolutions 70,60,50,40,30,20,10 --envs 64,128 --workers 1,2 --steps 20 --budget-s 300 --json runs/bench/sim_bench.json
 
 clean:  ## remove the venv and run outputs
 	rm -rf $(VENV) runs

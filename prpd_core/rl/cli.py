@@ -46,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="excavation physics backend (default: the one the policy was trained with); 'both' "
                     "evaluates on each engine with the same seeds and reports both (cross-engine gap)")
     ev.add_argument("--num-envs", type=int, default=0,
-                    help="parallel environments (default min(episodes, 64))")
+                    help="parallel environments (default min(episodes, 128), the paper's E)")
     ev.add_argument("--seed", type=int, default=12345)
     ev.add_argument("--workers", type=int, default=0,
                     help="simulator processes the excavation envs are sharded over (default 0 = one per core)")
@@ -168,7 +168,7 @@ def _eval_one(args: argparse.Namespace, policy: LoadedPolicy, env_section: EnvSe
     from prpd_core.rl.evaluate import run_episodes, wilson_interval
     from prpd_core.rl.history import with_history
 
-    num_envs = args.num_envs or min(args.episodes, 64)
+    num_envs = args.num_envs or min(args.episodes, 128)
     env = with_history(make_env_factory(env_section)(args.resolution, num_envs, args.seed), policy.obs_history)
 
     def act(obs: torch.Tensor) -> torch.Tensor:

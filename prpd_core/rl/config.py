@@ -31,7 +31,8 @@ class EnvSection:
     """Which task, how many environments, and its options (``params`` go to the task's own config)."""
 
     task: str = "toy"
-    num_envs: int = 64
+    num_envs: int = 128
+    """The paper's E; with one worker per core it costs no more per sample than 64 (docs/benchmarks.md)."""
     dr_profile: str = "paper"
     backend: str = "newton"
     device: str = "cpu"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -17,7 +18,8 @@ from prpd_core.errors import PrpdError
 from prpd_core.machine import machine_cores
 from prpd_core.sim.scene import check_resolution_mm
 
-console = Console()
+console = Console(width=None if sys.stdout.isatty() else 150)
+"""Tables keep every column when the output goes to a file or a pipe (rich would assume 80 columns)."""
 
 
 def _float_list(text: str) -> list[float]:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import warp as wp
+from newton import ParticleFlags
 
 from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_THICKNESS, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
@@ -21,6 +22,10 @@ BUCKET_LOAD_LIMIT = 30.0
 """Contact load [N] per axis above which the arm's torque limit holds the bucket back (x DR torque weight)."""
 HASH_GRID_MAX_CELLS = 128**3
 """Newton's default particle hash grid (128³ cells), cleared at every substep: the most cells we allow."""
+QUIET_SOIL_REACH = 0.01
+"""How far [m] a grain or the rock can move in one substep (0.75 m/s x 10 ms, rounded up). The quiet-soil
+map's cells are 1.5 Δ + this: a grain that touches a rock cube is within (√3/2 + 1/2) Δ of its centre, and
+one that touches an awake grain within Δ, so either is in the 3³ cells around the grain's own."""
 PARTICLE_REGION = 0.35
 """Half side [m] around each world's origin, and height above it, that holds its particles (tray, spills)."""
 RIGID_GAP = 0.01
@@ -41,6 +46,9 @@ class SolverSettings:
     """Particles slower than this [m/s] for ``sleep_steps`` consecutive substeps have their velocity zeroed."""
     sleep_steps: int = 10
     capture: bool = True
+    quiet_soil: bool = True
+    """Take sleeping grains that nothing moving can reach out of the solver's loops (same physics, see
+    ``_quiet_soil_flags``)."""
     """Record the substep loop into a Warp graph once and replay it (bit-identical, less launch overhead)."""
 
 
@@ -141,6 +149,100 @@ def _wake_rock_contacts(
     v = body_qd[body]
     if wp.length(wp.spatial_top(v)) + 0.05 * wp.length(wp.spatial_bottom(v)) > moving_speed:
         awake[contact_particle[c]] = 1
+
+
+@wp.func
+def _map_cell(p: wp.vec3, cell: float, dims: wp.vec3i) -> wp.vec3i:
+    """Cell of the quiet-soil map (centred on the world's origin) holding ``p``; (-1, -1, -1) outside."""
+    x = int(wp.floor(p[0] / cell)) + dims[0] // 2
+    y = int(wp.floor(p[1] / cell)) + dims[1] // 2
+    z = int(wp.floor(p[2] / cell)) + dims[2] // 2
+    if x < 0 or y < 0 or z < 0 or x >= dims[0] or y >= dims[1] or z >= dims[2]:
+        return wp.vec3i(-1, -1, -1)
+    return wp.vec3i(x, y, z)
+
+
+@wp.kernel
+def _mark_awake_cells(
+    particle_q: wp.array[wp.vec3],
+    particle_inv_mass: wp.array[float],
+    particle_world: wp.array[wp.int32],
+    origin: wp.array[wp.vec3],
+    cell: float,
+    dims: wp.vec3i,
+    awake_cells: wp.array4d[wp.uint8],
+):
+    """Mark, per world, the map cell of every awake (moving) grain."""
+    i = wp.tid()
+    if particle_inv_mass[i] == 0.0:
+        return
+    w = particle_world[i]
+    c = _map_cell(particle_q[i] - origin[w], cell, dims)
+    if c[0] >= 0:
+        awake_cells[w, c[0], c[1], c[2]] = wp.uint8(1)
+
+
+@wp.kernel
+def _mark_rock_cells(
+    rock_shape: wp.array[wp.int32],
+    rock_shape_env: wp.array[wp.int32],
+    shape_body: wp.array[wp.int32],
+    shape_transform: wp.array[wp.transform],
+    body_q: wp.array[wp.transform],
+    origin: wp.array[wp.vec3],
+    cell: float,
+    dims: wp.vec3i,
+    awake_cells: wp.array4d[wp.uint8],
+):
+    """Mark the map cell of every rock cube's centre (the rock moves, so grains near it stay simulated)."""
+    k = wp.tid()
+    s = rock_shape[k]
+    w = rock_shape_env[k]
+    centre = wp.transform_point(body_q[shape_body[s]], wp.transform_get_translation(shape_transform[s]))
+    c = _map_cell(centre - origin[w], cell, dims)
+    if c[0] >= 0:
+        awake_cells[w, c[0], c[1], c[2]] = wp.uint8(1)
+
+
+@wp.kernel
+def _quiet_soil_flags(
+    particle_q: wp.array[wp.vec3],
+    particle_inv_mass: wp.array[float],
+    particle_world: wp.array[wp.int32],
+    origin: wp.array[wp.vec3],
+    cell: float,
+    dims: wp.vec3i,
+    awake_cells: wp.array4d[wp.uint8],
+    particle_flags: wp.array[wp.int32],
+):
+    """Take quiet grains out of the solver's loops. A sleeping grain with no awake grain and no rock cube
+    in its 3³ map cells is made inactive: nothing that moves can reach it within the next substep, and it
+    cannot move itself (zero inverse mass). Every other sleeping grain is a proxy, which the solver still
+    collides with but whose own (zero) correction it skips. Awake grains are plain particles."""
+    i = wp.tid()
+    f = particle_flags[i] & ~(int(ParticleFlags.ACTIVE) | int(ParticleFlags.PROXY))
+    if particle_inv_mass[i] > 0.0:
+        particle_flags[i] = f | int(ParticleFlags.ACTIVE)
+        return
+    w = particle_world[i]
+    near = False
+    c = _map_cell(particle_q[i] - origin[w], cell, dims)
+    if c[0] < 0:
+        near = True  # outside the map (a spilled grain): always simulated
+    else:
+        for dx in range(-1, 2):
+            for dy in range(-1, 2):
+                for dz in range(-1, 2):
+                    x = c[0] + dx
+                    y = c[1] + dy
+                    z = c[2] + dz
+                    # nested: Warp evaluates both sides of `and`, so the bounds test must guard the load
+                    if x >= 0 and y >= 0 and z >= 0 and x < dims[0] and y < dims[1] and z < dims[2]:  # noqa: SIM102
+                        if awake_cells[w, x, y, z] != wp.uint8(0):
+                            near = True
+    if near:
+        f = f | int(ParticleFlags.ACTIVE) | int(ParticleFlags.PROXY)
+    particle_flags[i] = f
 
 
 @wp.kernel
@@ -249,6 +351,7 @@ class NewtonBackend:
             if model.particle_count and self.settings.sleep_steps > 0:
                 model.particle_inv_mass.zero_()
             self._awake = wp.zeros(max(model.particle_count, 1), dtype=wp.int32)
+            self._setup_quiet_soil(scenes)
         force = np.zeros((model.body_count, 6), dtype=np.float32)
         for env, scene in enumerate(scenes):
             force[rock_bodies[env], :3] = scene.rock_external_force
@@ -261,6 +364,23 @@ class NewtonBackend:
             self._drive(self._increment, 1.0)
         self._graphs: dict[tuple[float, int], tuple] = {}
         """(dt, id of the starting state) -> (recorded graph, (state_0, state_1) after it)."""
+
+    def _setup_quiet_soil(self, scenes: list[Scene]) -> None:
+        """Per-world map of awake grains and the rock boxes for ``_quiet_soil_flags``."""
+        resolution = scenes[0].resolution if scenes else 1.0
+        self._quiet_cell = 1.5 * resolution + QUIET_SOIL_REACH
+        side = int(np.ceil(2 * PARTICLE_REGION / self._quiet_cell))
+        self._quiet_dims = wp.vec3i(side, side, side)
+        used = bool(self.model.particle_count and self.settings.quiet_soil)
+        shape = (self.num_envs, side, side, side) if used else (1, 1, 1, 1)
+        self._awake_cells = wp.zeros(shape, dtype=wp.uint8)
+        shape_body = self.model.shape_body.numpy()
+        rock_shapes = np.flatnonzero(np.isin(shape_body, self.rock_bodies))
+        env_of_body = {int(b): e for e, b in enumerate(self.rock_bodies)}
+        self._rock_shape_wp = wp.array(rock_shapes.astype(np.int32), dtype=wp.int32)
+        self._rock_shape_env_wp = wp.array(np.array([env_of_body[int(shape_body[k])] for k in rock_shapes],
+                                                    dtype=np.int32), dtype=wp.int32)
+        self._particle_world_wp = wp.array(self.particle_world.astype(np.int32), dtype=wp.int32)
 
     def _size_particle_grid(self, model, origins: np.ndarray, resolution: float) -> None:
         """Replace Newton's 128³ particle hash grid by one that spans the worlds' particle regions.
@@ -400,6 +520,21 @@ class NewtonBackend:
                 wp.launch(_sleep_particles, dim=model.particle_count,
                           inputs=[self.state_0.particle_qd, model.particle_mass, model.particle_inv_mass,
                                   self._calm, self._awake, cfg.sleep_speed, cfg.sleep_steps])
+                if cfg.quiet_soil:
+                    self._flag_quiet_soil()
+
+    def _flag_quiet_soil(self) -> None:
+        model, q = self.model, self.state_0.particle_q
+        self._awake_cells.zero_()
+        wp.launch(_mark_awake_cells, dim=model.particle_count,
+                  inputs=[q, model.particle_inv_mass, self._particle_world_wp, self._origin_wp, self._quiet_cell,
+                          self._quiet_dims, self._awake_cells])
+        wp.launch(_mark_rock_cells, dim=len(self._rock_shape_wp),
+                  inputs=[self._rock_shape_wp, self._rock_shape_env_wp, model.shape_body, model.shape_transform,
+                          self.state_0.body_q, self._origin_wp, self._quiet_cell, self._quiet_dims, self._awake_cells])
+        wp.launch(_quiet_soil_flags, dim=model.particle_count,
+                  inputs=[q, model.particle_inv_mass, self._particle_world_wp, self._origin_wp, self._quiet_cell,
+                          self._quiet_dims, self._awake_cells, model.particle_flags])
 
     def bucket_load(self) -> np.ndarray:
         """The rock's contact force on each bucket in the last substep (N, 3) [N], world axes."""

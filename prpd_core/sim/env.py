@@ -113,7 +113,7 @@ class ExcavationVecEnv:
     def reset(self) -> torch.Tensor:
         """Start new episodes in every environment (new rock shapes and placements)."""
         self.params = [sample_episode(self.config.dr_profile, self.rng) for _ in range(self.num_envs)]
-        self.scenes = [generate_scene(self.resolution_mm, p, self.rng) for p in self.params]
+        self.scenes = [generate_scene(self.resolution_mm, p, self.rng, self.bucket) for p in self.params]
         self.backend.build(self.scenes)
         self.bucket_target = np.array([s.bucket_start for s in self.scenes], dtype=np.float32)
         self.episode_step = 0

@@ -36,6 +36,13 @@ class SolverSettings:
     sleep_speed: float = 0.05
     """Particles slower than this [m/s] for ``sleep_steps`` consecutive substeps have their velocity zeroed."""
     sleep_steps: int = 10
+    free_wake_speed: float = 0.2
+    """A rock the bucket does not push wakes the grains it touches only above this speed [m/s] (an impact);
+    slower, it settles on sleeping grains as on ground (its XPBD rest jitter reaches ``sleep_speed``)."""
+
+
+DRIVEN_LOAD = 0.1
+"""Bucket-rock contact force [N] above which the rock counts as driven by the bucket."""
 
 
 @wp.kernel
@@ -123,9 +130,16 @@ def _wake_rock_contacts(
     contact_shape: wp.array[wp.int32],
     shape_body: wp.array[wp.int32],
     body_qd: wp.array[wp.spatial_vector],
+    body_env: wp.array[wp.int32],
+    load: wp.array[wp.vec3],
     awake: wp.array[wp.int32],
     moving_speed: float,
+    free_speed: float,
+    driven_load: float,
 ):
+    """Wake the grains touching a moving body: faster than ``moving_speed`` while the bucket pushes it
+    (load above ``driven_load``), faster than ``free_speed`` otherwise. A rock settling on its own must not
+    wake the grains under it: awake grains are 80x lighter than it and give way (it toppled at Δ20)."""
     c = wp.tid()
     if c >= contact_count[0]:
         return
@@ -133,7 +147,10 @@ def _wake_rock_contacts(
     if body < 0:
         return
     v = body_qd[body]
-    if wp.length(wp.spatial_top(v)) + 0.05 * wp.length(wp.spatial_bottom(v)) > moving_speed:
+    threshold = free_speed
+    if wp.length(load[body_env[body]]) > driven_load:  # every body a grain can touch is a rock
+        threshold = moving_speed
+    if wp.length(wp.spatial_top(v)) + 0.05 * wp.length(wp.spatial_bottom(v)) > threshold:
         awake[contact_particle[c]] = 1
 
 
@@ -336,7 +353,8 @@ class NewtonBackend:
                     wp.launch(_wake_rock_contacts, dim=contacts.soft_contact_max,
                               inputs=[contacts.soft_contact_count, contacts.soft_contact_particle,
                                       contacts.soft_contact_shape, model.shape_body, self.state_0.body_qd,
-                                      self._awake, cfg.sleep_speed])
+                                      self._body_env, self._load, self._awake, cfg.sleep_speed,
+                                      cfg.free_wake_speed, DRIVEN_LOAD])
                     wp.launch(_sleep_particles, dim=model.particle_count,
                               inputs=[self.state_0.particle_qd, model.particle_mass, model.particle_inv_mass,
                                       self._calm, self._awake, cfg.sleep_speed, cfg.sleep_steps])

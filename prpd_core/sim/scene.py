@@ -181,45 +181,126 @@ def grid_width(resolution: float) -> int:
 
 def _soil_cells(resolution: float, count: int, floor_z: float, centre_xy: np.ndarray,
                 rock_cells: set[tuple[int, int, int]]) -> np.ndarray:
-    """Centres of ``count`` grid cells filled layer by layer from the floor, skipping the rock's cells.
+    """Centres of ``count`` grid cells: first every cell under a rock cube (down to the floor or the rock),
+    then layer by layer from the floor, skipping the rock's cells.
 
     The grid is aligned with the rock's cubes (cell (i, j, k) is centred at ``centre_xy + (i, j) Δ`` and
-    ``floor_z + (k + 1/2) Δ``), so rock and soil tile space without overlap at every resolution.
+    ``floor_z + (k + 1/2) Δ``), so rock and soil tile space without overlap at every resolution. Soil under
+    every overhang carries each rock cube from below, as soil packed round a buried rock does: a rock
+    perched on a few grains (the DR's upward burial offset, a partial top layer) toppled at rest.
     """
     per_axis = grid_width(resolution)
     # Rock cell (0, 0) sits at the grid cell nearest the block centre.
     idx = np.arange(per_axis) - (per_axis - 1) // 2
-    centres: list[tuple[float, float, float]] = []
+    under = sorted({(i, j, k) for i, j, top in rock_cells for k in range(top)} - rock_cells, key=lambda c: c[2])
+    cells: list[tuple[int, int, int]] = under[:count]
+    taken = set(cells)
     level = 0
-    while len(centres) < count:
+    while len(cells) < count:
         for i in idx:
             for j in idx:
-                if (int(i), int(j), level) in rock_cells:
+                cell = (int(i), int(j), level)
+                if cell in rock_cells or cell in taken:
                     continue
-                centres.append((centre_xy[0] + i * resolution, centre_xy[1] + j * resolution,
-                                floor_z + (level + 0.5) * resolution))
-                if len(centres) == count:
+                cells.append(cell)
+                if len(cells) == count:
                     break
-            if len(centres) == count:
+            if len(cells) == count:
                 break
         level += 1
-    return np.array(centres)
+    return np.array([(centre_xy[0] + i * resolution, centre_xy[1] + j * resolution,
+                      floor_z + (k + 0.5) * resolution) for i, j, k in cells])
 
 
-def generate_scene(resolution_mm: float, params: EpisodeParams, rng: np.random.Generator) -> Scene:
-    """Build one environment's scene at resolution Δ (mm) from one episode's parameters."""
+_TIPS = (  # integer rotations putting each of the six cube faces down, identity first
+    lambda c: c,
+    lambda c: np.column_stack([c[:, 0], -c[:, 2], c[:, 1]]),
+    lambda c: np.column_stack([c[:, 0], c[:, 2], -c[:, 1]]),
+    lambda c: np.column_stack([c[:, 2], c[:, 1], -c[:, 0]]),
+    lambda c: np.column_stack([-c[:, 2], c[:, 1], c[:, 0]]),
+    lambda c: np.column_stack([c[:, 0], -c[:, 1], -c[:, 2]]),
+)
+
+
+def tip_slope(cells: np.ndarray) -> float:
+    """How far the centre of mass of unit cubes at ``cells`` lies inside the convex hull of its lowest
+    layer's cube centres (where it rests on the grains under it: sphere tops, not the cubes' faces), divided
+    by its height above that layer: the tangent of the tilt that topples it. A base of one or two cubes, or
+    one row, rests on a point or a line and gets -1."""
+    base = cells[cells[:, 2] == cells[:, 2].min(), :2].astype(float)
+    pts = sorted({tuple(p) for p in base.tolist()})
+    hull: list[tuple[float, float]] = []
+    for sweep in (pts, pts[::-1]):  # Andrew's monotone chain, counter-clockwise
+        start = len(hull)
+        for p in sweep:
+            while len(hull) >= start + 2 and _cross(hull[-2], hull[-1], p) <= 0:
+                hull.pop()
+            hull.append(p)
+        hull.pop()
+    if len(hull) < 3:
+        return -1.0
+    com = cells.mean(axis=0)
+    inset = min(_cross(a, b, com) / float(np.hypot(b[0] - a[0], b[1] - a[1]))
+                for a, b in zip(hull, hull[1:] + hull[:1], strict=True))
+    return inset / (com[2] - cells[:, 2].min() + 0.5)
+
+
+def _cross(o, a, b) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+STABLE_TIP_SLOPE = 0.5
+"""A rock is placed on a face it needs a tilt of at least atan(0.5) = 27° to topple from."""
+
+
+def stable_orientation(cells: np.ndarray) -> np.ndarray:
+    """The polycube turned onto a face it can rest on (``tip_slope`` at least ``STABLE_TIP_SLOPE``).
+
+    A rock grown at random may stand on a peg with its centre of mass beside or high above it; perched on
+    the soil (the DR's upward burial offset) it toppled while settling (Δ20, paper DR: 9 of 64 rocks sank
+    more than 5 mm). The drawn orientation is kept when stable enough (those scenes are unchanged), else
+    the most stable of the six faces-down orientations is taken.
+    """
+    if tip_slope(cells) >= STABLE_TIP_SLOPE:
+        return cells
+    return max((tip(cells) for tip in _TIPS), key=tip_slope)
+
+
+def _inside_shift(cells_xy: np.ndarray, per_axis: int) -> np.ndarray:
+    """Smallest integer (i, j) shift that puts every rock cell inside the soil block's grid.
+
+    The block is centred on the rock's first cube, so a rock grown far to one side used to reach into the
+    flush tray wall, and the wall contact threw it out at the speed limit (Δ20: sank 55 mm at rest).
+    Rocks already inside are not moved, so their scenes are unchanged.
+    """
+    low = -((per_axis - 1) // 2)
+    high = per_axis - 1 + low
+    return np.maximum(low - cells_xy.min(axis=0), 0) - np.maximum(cells_xy.max(axis=0) - high, 0)
+
+
+def generate_scene(resolution_mm: float, params: EpisodeParams, rng: np.random.Generator,
+                   bucket_geometry: BucketGeometry | None = None) -> Scene:
+    """Build one environment's scene at resolution Δ (mm) from one episode's parameters.
+
+    ``bucket_geometry`` (default: the default fork) only keeps the fork's start pose out of the rock.
+    """
     res = check_resolution_mm(resolution_mm) * 1e-3
     soil_count = count_for_volume(params.soil_volume, res)
     rock_count = count_for_volume(params.rock_volume, res)
     ground_z = float(params.ground_height_bias)
     floor_z = ground_z - params.soil_volume / TRAY_WIDTH**2
 
-    cells = random_polycube(rock_count, rng)
+    per_axis = grid_width(res)
+    cells = stable_orientation(random_polycube(rock_count, rng))
+    while (np.ptp(cells[:, :2], axis=0) >= per_axis).any():  # wider than the soil block: draw again
+        cells = stable_orientation(random_polycube(rock_count, rng))
+    cells[:, :2] += _inside_shift(cells[:, :2], per_axis)
     cells -= cells.min(axis=0) * np.array([0, 0, 1])  # lowest rock cube at k = 0 before burial
     height_cells = int(cells[:, 2].max()) + 1
-    # Partly buried: nominally half the rock below the soil surface, then the DR offset, on the grid.
+    # Partly buried: nominally half the rock below the soil surface, then the DR offset, on the grid; at
+    # most resting on the top full soil layer (a partial layer leaves cells under the rock empty).
     bottom = ground_z - height_cells * res / 2 + params.rock_init_bias_xyz[2]
-    k0 = int(np.clip(round((bottom - floor_z) / res), 0, None))
+    k0 = int(np.clip(round((bottom - floor_z) / res), 0, soil_count // per_axis**2))
     cells[:, 2] += k0
     centre_xy = np.asarray(params.rock_init_bias_xyz[:2], dtype=float)
     cube_centres = np.column_stack([centre_xy[0] + cells[:, 0] * res, centre_xy[1] + cells[:, 1] * res,
@@ -233,6 +314,13 @@ def generate_scene(resolution_mm: float, params: EpisodeParams, rng: np.random.G
     bucket[:3] += params.bucket_init_bias_xyz
     bucket = WORKSPACE.clamp(bucket)
     bucket[2] = max(bucket[2], ground_z + 0.03)  # never start with the tines inside the soil
+    fork = bucket_geometry or BucketGeometry()
+    x_reach = (bucket[0] - fork.plate_thickness - res / 2 <= cube_centres[:, 0]) & \
+        (cube_centres[:, 0] <= bucket[0] + fork.tine_length + res / 2)
+    y_reach = np.abs(cube_centres[:, 1] - bucket[1]) <= fork.width / 2 + res / 2
+    if (x_reach & y_reach).any():  # the DR start puts the fork over the rock: start above it, not inside it
+        top = float(cube_centres[x_reach & y_reach, 2].max()) + res / 2
+        bucket[2] = min(max(bucket[2], top + fork.tine_thickness / 2 + 0.01), WORKSPACE.high[2])
     return Scene(
         resolution=res,
         soil_positions=soil,

@@ -102,7 +102,7 @@ def _drive_bucket(
 @wp.kernel
 def _sleep_particles(
     particle_qd: wp.array[wp.vec3],
-    particle_mass: wp.array[float],
+    awake_inv_mass: wp.array[float],
     particle_inv_mass: wp.array[float],
     calm_steps: wp.array[wp.int32],
     awake: wp.array[wp.int32],
@@ -111,11 +111,12 @@ def _sleep_particles(
 ):
     """Sleeping soil: a particle calm for ``sleep_steps`` substeps is frozen (velocity 0, infinite mass)
     until a moving body touches it; frozen particles still collide, so they carry the rock like rigid
-    ground instead of letting a 1 kg rock sink through grains a thousand times lighter."""
+    ground instead of letting a 1 kg rock sink through grains a thousand times lighter. Awake particles get
+    ``awake_inv_mass`` (contact mass scaling, see ``NewtonBackend.build``)."""
     i = wp.tid()
     if awake[i] != 0 or wp.length(particle_qd[i]) >= sleep_speed:
         calm_steps[i] = 0
-        particle_inv_mass[i] = 1.0 / particle_mass[i]
+        particle_inv_mass[i] = awake_inv_mass[i]
         return
     calm_steps[i] = wp.min(calm_steps[i] + 1, sleep_steps)
     if calm_steps[i] >= sleep_steps:
@@ -254,6 +255,13 @@ class NewtonBackend:
             self._load = wp.zeros(self.num_envs, dtype=wp.vec3)
             self._load_limit = wp.array(limits, dtype=wp.vec3)
             self._pose = wp.zeros(self.num_envs, dtype=wp.vec4)
+            # Awake grains meet the rock with the rock's mass (contact mass scaling, as PBD does for stacks).
+            # With their own 1.5-12 g a driven rock pushed them aside 99:1 and sank 60 mm under descending tines
+            # at Δ20; XPBD's gravity does not depend on mass and awake grains all scale alike among themselves,
+            # so only the rock-grain split of each correction changes.
+            contact_mass = np.array([max(s.soil_particle_mass, s.rock_mass) for s in scenes])[self.particle_world]
+            inv = 1.0 / contact_mass if len(contact_mass) else np.ones(1)
+            self._awake_inv_mass = wp.array(inv.astype(np.float32), dtype=float)
             # The soil starts asleep: the scene generator stacks it at rest.
             self._calm = wp.full(max(model.particle_count, 1), self.settings.sleep_steps, dtype=wp.int32)
             if model.particle_count and self.settings.sleep_steps > 0:
@@ -356,7 +364,7 @@ class NewtonBackend:
                                       self._body_env, self._load, self._awake, cfg.sleep_speed,
                                       cfg.free_wake_speed, DRIVEN_LOAD])
                     wp.launch(_sleep_particles, dim=model.particle_count,
-                              inputs=[self.state_0.particle_qd, model.particle_mass, model.particle_inv_mass,
+                              inputs=[self.state_0.particle_qd, self._awake_inv_mass, model.particle_inv_mass,
                                       self._calm, self._awake, cfg.sleep_speed, cfg.sleep_steps])
             # Leave the bucket at its final pose with zero velocity between agent steps.
             self._drive(np.zeros((self.num_envs, 4), dtype=np.float32), dt)

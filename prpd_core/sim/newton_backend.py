@@ -8,10 +8,12 @@ apart, because Newton's particle hash grid spans all worlds.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 import warp as wp
+from newton import ParticleFlags
 
 from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_THICKNESS, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
@@ -153,6 +155,78 @@ def _wake_rock_contacts(
         threshold = moving_speed
     if wp.length(wp.spatial_top(v)) + 0.05 * wp.length(wp.spatial_bottom(v)) > threshold:
         awake[contact_particle[c]] = 1
+
+
+@wp.kernel
+def _awake_particle_contacts(
+    grid: wp.uint64,
+    particle_x: wp.array[wp.vec3],
+    particle_v: wp.array[wp.vec3],
+    particle_invmass: wp.array[float],
+    particle_radius: wp.array[float],
+    particle_flags: wp.array[wp.int32],
+    k_mu: float,
+    k_cohesion: float,
+    max_radius: float,
+    dt: float,
+    relaxation: float,
+    deltas: wp.array[wp.vec3],
+):
+    """Newton 1.8.0's ``solve_particle_particle_contacts`` with one change: a sleeping particle (inverse
+    mass 0) returns at once. Its correction is multiplied by that inverse mass, so every result is the same;
+    the neighbour search it skips is most of the particle work at fine Δ, where most grains sleep."""
+    tid = wp.tid()
+    i = wp.hash_grid_point_id(grid, tid)
+    if i == -1:
+        return
+    w1 = particle_invmass[i]
+    particle_flag = particle_flags[i]
+    if w1 == 0.0 or (particle_flag & ParticleFlags.ACTIVE) == 0:
+        return
+    is_proxy = particle_flag & ParticleFlags.PROXY
+    x = particle_x[i]
+    v = particle_v[i]
+    radius = particle_radius[i]
+    query = wp.hash_grid_query(grid, x, radius + max_radius + k_cohesion)
+    index = int(0)  # noqa: RUF046, UP018 -- a Warp variable the query writes, not a constant
+    delta = wp.vec3(0.0)
+    while wp.hash_grid_query_next(query, index):
+        neighbor_flag = particle_flags[index]
+        if (
+            (neighbor_flag & ParticleFlags.ACTIVE) != 0
+            and (is_proxy == 0 or ((neighbor_flag & ParticleFlags.PROXY) == 0 and particle_invmass[index] > 0.0))
+            and index != i
+        ):
+            n = x - particle_x[index]
+            d = wp.length(n)
+            err = d - radius - particle_radius[index]
+            w2 = particle_invmass[index]
+            denom = w1 + w2
+            if err <= k_cohesion and denom > 0.0 and d > 0.0:
+                n = n / d
+                vrel = v - particle_v[index]
+                lambda_n = err
+                delta_n = n * lambda_n
+                vn = wp.dot(n, vrel)
+                vt = vrel - n * vn
+                lambda_f = wp.max(k_mu * lambda_n, -wp.length(vt) * dt)
+                delta_f = wp.normalize(vt) * lambda_f
+                delta += (delta_f - delta_n) / denom
+    wp.atomic_add(deltas, i, delta * w1 * relaxation)
+
+
+@contextmanager
+def _sleepers_skipped():
+    """Within the block, Newton's XPBD solver uses ``_awake_particle_contacts`` for particle-particle contacts
+    (the solver looks the kernel up in its module at every launch; it is put back afterwards)."""
+    from newton._src.solvers.xpbd import solver_xpbd
+
+    original = solver_xpbd.solve_particle_particle_contacts
+    solver_xpbd.solve_particle_particle_contacts = _awake_particle_contacts
+    try:
+        yield
+    finally:
+        solver_xpbd.solve_particle_particle_contacts = original
 
 
 @wp.kernel
@@ -340,7 +414,7 @@ class NewtonBackend:
         dt = duration / cfg.substeps
         model, contacts = self.model, self.contacts
         increment = (np.asarray(bucket_target, dtype=np.float32) - self.bucket_pose) / cfg.substeps
-        with wp.ScopedDevice(self.device):
+        with wp.ScopedDevice(self.device), _sleepers_skipped():
             inc = wp.array(increment, dtype=wp.vec4)
             for _ in range(cfg.substeps):
                 self._drive(inc, dt)

@@ -8,6 +8,7 @@ apart, because Newton's particle hash grid spans all worlds.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,10 +23,6 @@ BUCKET_LOAD_LIMIT = 30.0
 """Contact load [N] per axis above which the arm's torque limit holds the bucket back (x DR torque weight)."""
 HASH_GRID_MAX_CELLS = 128**3
 """Newton's default particle hash grid (128³ cells), cleared at every substep: the most cells we allow."""
-QUIET_SOIL_REACH = 0.01
-"""How far [m] a grain or the rock can move in one substep (0.75 m/s x 10 ms, rounded up). The quiet-soil
-map's cells are 1.5 Δ + this: a grain that touches a rock cube is within (√3/2 + 1/2) Δ of its centre, and
-one that touches an awake grain within Δ, so either is in the 3³ cells around the grain's own."""
 PARTICLE_REGION = 0.35
 """Half side [m] around each world's origin, and height above it, that holds its particles (tray, spills)."""
 RIGID_GAP = 0.01
@@ -45,11 +42,15 @@ class SolverSettings:
     sleep_speed: float = 0.05
     """Particles slower than this [m/s] for ``sleep_steps`` consecutive substeps have their velocity zeroed."""
     sleep_steps: int = 10
+    free_wake_speed: float = 0.2
+    """A rock the bucket does not push wakes the grains it touches only above this speed [m/s] (an impact);
+    slower, it settles on sleeping grains as on ground (its XPBD rest jitter reaches ``sleep_speed``)."""
     capture: bool = True
-    quiet_soil: bool = True
-    """Take sleeping grains that nothing moving can reach out of the solver's loops (same physics, see
-    ``_quiet_soil_flags``)."""
     """Record the substep loop into a Warp graph once and replay it (bit-identical, less launch overhead)."""
+
+
+DRIVEN_LOAD = 0.1
+"""Bucket-rock contact force [N] above which the rock counts as driven by the bucket."""
 
 
 @wp.kernel
@@ -109,7 +110,7 @@ def _drive_bucket(
 @wp.kernel
 def _sleep_particles(
     particle_qd: wp.array[wp.vec3],
-    particle_mass: wp.array[float],
+    awake_inv_mass: wp.array[float],
     particle_inv_mass: wp.array[float],
     calm_steps: wp.array[wp.int32],
     awake: wp.array[wp.int32],
@@ -118,11 +119,12 @@ def _sleep_particles(
 ):
     """Sleeping soil: a particle calm for ``sleep_steps`` substeps is frozen (velocity 0, infinite mass)
     until a moving body touches it; frozen particles still collide, so they carry the rock like rigid
-    ground instead of letting a 1 kg rock sink through grains a thousand times lighter."""
+    ground instead of letting a 1 kg rock sink through grains a thousand times lighter. Awake particles get
+    ``awake_inv_mass`` (contact mass scaling, see ``NewtonBackend.build``)."""
     i = wp.tid()
     if awake[i] != 0 or wp.length(particle_qd[i]) >= sleep_speed:
         calm_steps[i] = 0
-        particle_inv_mass[i] = 1.0 / particle_mass[i]
+        particle_inv_mass[i] = awake_inv_mass[i]
         return
     calm_steps[i] = wp.min(calm_steps[i] + 1, sleep_steps)
     if calm_steps[i] >= sleep_steps:
@@ -137,9 +139,16 @@ def _wake_rock_contacts(
     contact_shape: wp.array[wp.int32],
     shape_body: wp.array[wp.int32],
     body_qd: wp.array[wp.spatial_vector],
+    body_env: wp.array[wp.int32],
+    load: wp.array[wp.vec3],
     awake: wp.array[wp.int32],
     moving_speed: float,
+    free_speed: float,
+    driven_load: float,
 ):
+    """Wake the grains touching a moving body: faster than ``moving_speed`` while the bucket pushes it
+    (load above ``driven_load``), faster than ``free_speed`` otherwise. A rock settling on its own must not
+    wake the grains under it: awake grains are 80x lighter than it and give way (it toppled at Δ20)."""
     c = wp.tid()
     if c >= contact_count[0]:
         return
@@ -147,102 +156,83 @@ def _wake_rock_contacts(
     if body < 0:
         return
     v = body_qd[body]
-    if wp.length(wp.spatial_top(v)) + 0.05 * wp.length(wp.spatial_bottom(v)) > moving_speed:
+    threshold = free_speed
+    if wp.length(load[body_env[body]]) > driven_load:  # every body a grain can touch is a rock
+        threshold = moving_speed
+    if wp.length(wp.spatial_top(v)) + 0.05 * wp.length(wp.spatial_bottom(v)) > threshold:
         awake[contact_particle[c]] = 1
 
 
-@wp.func
-def _map_cell(p: wp.vec3, cell: float, dims: wp.vec3i) -> wp.vec3i:
-    """Cell of the quiet-soil map (centred on the world's origin) holding ``p``; (-1, -1, -1) outside."""
-    x = int(wp.floor(p[0] / cell)) + dims[0] // 2
-    y = int(wp.floor(p[1] / cell)) + dims[1] // 2
-    z = int(wp.floor(p[2] / cell)) + dims[2] // 2
-    if x < 0 or y < 0 or z < 0 or x >= dims[0] or y >= dims[1] or z >= dims[2]:
-        return wp.vec3i(-1, -1, -1)
-    return wp.vec3i(x, y, z)
-
-
 @wp.kernel
-def _mark_awake_cells(
-    particle_q: wp.array[wp.vec3],
-    particle_inv_mass: wp.array[float],
-    particle_world: wp.array[wp.int32],
-    origin: wp.array[wp.vec3],
-    cell: float,
-    dims: wp.vec3i,
-    awake_cells: wp.array4d[wp.uint8],
-):
-    """Mark, per world, the map cell of every awake (moving) grain."""
-    i = wp.tid()
-    if particle_inv_mass[i] == 0.0:
-        return
-    w = particle_world[i]
-    c = _map_cell(particle_q[i] - origin[w], cell, dims)
-    if c[0] >= 0:
-        awake_cells[w, c[0], c[1], c[2]] = wp.uint8(1)
-
-
-@wp.kernel
-def _mark_rock_cells(
-    rock_shape: wp.array[wp.int32],
-    rock_shape_env: wp.array[wp.int32],
-    shape_body: wp.array[wp.int32],
-    shape_transform: wp.array[wp.transform],
-    body_q: wp.array[wp.transform],
-    origin: wp.array[wp.vec3],
-    cell: float,
-    dims: wp.vec3i,
-    awake_cells: wp.array4d[wp.uint8],
-):
-    """Mark the map cell of every rock cube's centre (the rock moves, so grains near it stay simulated)."""
-    k = wp.tid()
-    s = rock_shape[k]
-    w = rock_shape_env[k]
-    centre = wp.transform_point(body_q[shape_body[s]], wp.transform_get_translation(shape_transform[s]))
-    c = _map_cell(centre - origin[w], cell, dims)
-    if c[0] >= 0:
-        awake_cells[w, c[0], c[1], c[2]] = wp.uint8(1)
-
-
-@wp.kernel
-def _quiet_soil_flags(
-    particle_q: wp.array[wp.vec3],
-    particle_inv_mass: wp.array[float],
-    particle_world: wp.array[wp.int32],
-    origin: wp.array[wp.vec3],
-    cell: float,
-    dims: wp.vec3i,
-    awake_cells: wp.array4d[wp.uint8],
+def _awake_particle_contacts(
+    grid: wp.uint64,
+    particle_x: wp.array[wp.vec3],
+    particle_v: wp.array[wp.vec3],
+    particle_invmass: wp.array[float],
+    particle_radius: wp.array[float],
     particle_flags: wp.array[wp.int32],
+    k_mu: float,
+    k_cohesion: float,
+    max_radius: float,
+    dt: float,
+    relaxation: float,
+    deltas: wp.array[wp.vec3],
 ):
-    """Take quiet grains out of the solver's loops. A sleeping grain with no awake grain and no rock cube
-    in its 3³ map cells is made inactive: nothing that moves can reach it within the next substep, and it
-    cannot move itself (zero inverse mass). Every other sleeping grain is a proxy, which the solver still
-    collides with but whose own (zero) correction it skips. Awake grains are plain particles."""
-    i = wp.tid()
-    f = particle_flags[i] & ~(int(ParticleFlags.ACTIVE) | int(ParticleFlags.PROXY))
-    if particle_inv_mass[i] > 0.0:
-        particle_flags[i] = f | int(ParticleFlags.ACTIVE)
+    """Newton 1.8.0's ``solve_particle_particle_contacts`` with one change: a sleeping particle (inverse
+    mass 0) returns at once. Its correction is multiplied by that inverse mass, so every result is the same;
+    the neighbour search it skips is most of the particle work at fine Δ, where most grains sleep."""
+    tid = wp.tid()
+    i = wp.hash_grid_point_id(grid, tid)
+    if i == -1:
         return
-    w = particle_world[i]
-    near = False
-    c = _map_cell(particle_q[i] - origin[w], cell, dims)
-    if c[0] < 0:
-        near = True  # outside the map (a spilled grain): always simulated
-    else:
-        for dx in range(-1, 2):
-            for dy in range(-1, 2):
-                for dz in range(-1, 2):
-                    x = c[0] + dx
-                    y = c[1] + dy
-                    z = c[2] + dz
-                    # nested: Warp evaluates both sides of `and`, so the bounds test must guard the load
-                    if x >= 0 and y >= 0 and z >= 0 and x < dims[0] and y < dims[1] and z < dims[2]:  # noqa: SIM102
-                        if awake_cells[w, x, y, z] != wp.uint8(0):
-                            near = True
-    if near:
-        f = f | int(ParticleFlags.ACTIVE) | int(ParticleFlags.PROXY)
-    particle_flags[i] = f
+    w1 = particle_invmass[i]
+    particle_flag = particle_flags[i]
+    if w1 == 0.0 or (particle_flag & ParticleFlags.ACTIVE) == 0:
+        return
+    is_proxy = particle_flag & ParticleFlags.PROXY
+    x = particle_x[i]
+    v = particle_v[i]
+    radius = particle_radius[i]
+    query = wp.hash_grid_query(grid, x, radius + max_radius + k_cohesion)
+    index = int(0)  # noqa: RUF046, UP018 -- a Warp variable the query writes, not a constant
+    delta = wp.vec3(0.0)
+    while wp.hash_grid_query_next(query, index):
+        neighbor_flag = particle_flags[index]
+        if (
+            (neighbor_flag & ParticleFlags.ACTIVE) != 0
+            and (is_proxy == 0 or ((neighbor_flag & ParticleFlags.PROXY) == 0 and particle_invmass[index] > 0.0))
+            and index != i
+        ):
+            n = x - particle_x[index]
+            d = wp.length(n)
+            err = d - radius - particle_radius[index]
+            w2 = particle_invmass[index]
+            denom = w1 + w2
+            if err <= k_cohesion and denom > 0.0 and d > 0.0:
+                n = n / d
+                vrel = v - particle_v[index]
+                lambda_n = err
+                delta_n = n * lambda_n
+                vn = wp.dot(n, vrel)
+                vt = vrel - n * vn
+                lambda_f = wp.max(k_mu * lambda_n, -wp.length(vt) * dt)
+                delta_f = wp.normalize(vt) * lambda_f
+                delta += (delta_f - delta_n) / denom
+    wp.atomic_add(deltas, i, delta * w1 * relaxation)
+
+
+@contextmanager
+def _sleepers_skipped():
+    """Within the block, Newton's XPBD solver uses ``_awake_particle_contacts`` for particle-particle contacts
+    (the solver looks the kernel up in its module at every launch; it is put back afterwards)."""
+    from newton._src.solvers.xpbd import solver_xpbd
+
+    original = solver_xpbd.solve_particle_particle_contacts
+    solver_xpbd.solve_particle_particle_contacts = _awake_particle_contacts
+    try:
+        yield
+    finally:
+        solver_xpbd.solve_particle_particle_contacts = original
 
 
 @wp.kernel
@@ -346,12 +336,18 @@ class NewtonBackend:
             self._load = wp.zeros(self.num_envs, dtype=wp.vec3)
             self._load_limit = wp.array(limits, dtype=wp.vec3)
             self._pose = wp.zeros(self.num_envs, dtype=wp.vec4)
+            # Awake grains meet the rock with the rock's mass (contact mass scaling, as PBD does for stacks).
+            # With their own 1.5-12 g a driven rock pushed them aside 99:1 and sank 60 mm under descending tines
+            # at Δ20; XPBD's gravity does not depend on mass and awake grains all scale alike among themselves,
+            # so only the rock-grain split of each correction changes.
+            contact_mass = np.array([max(s.soil_particle_mass, s.rock_mass) for s in scenes])[self.particle_world]
+            inv = 1.0 / contact_mass if len(contact_mass) else np.ones(1)
+            self._awake_inv_mass = wp.array(inv.astype(np.float32), dtype=float)
             # The soil starts asleep: the scene generator stacks it at rest.
             self._calm = wp.full(max(model.particle_count, 1), self.settings.sleep_steps, dtype=wp.int32)
             if model.particle_count and self.settings.sleep_steps > 0:
                 model.particle_inv_mass.zero_()
             self._awake = wp.zeros(max(model.particle_count, 1), dtype=wp.int32)
-            self._setup_quiet_soil(scenes)
         force = np.zeros((model.body_count, 6), dtype=np.float32)
         for env, scene in enumerate(scenes):
             force[rock_bodies[env], :3] = scene.rock_external_force
@@ -364,23 +360,6 @@ class NewtonBackend:
             self._drive(self._increment, 1.0)
         self._graphs: dict[tuple[float, int], tuple] = {}
         """(dt, id of the starting state) -> (recorded graph, (state_0, state_1) after it)."""
-
-    def _setup_quiet_soil(self, scenes: list[Scene]) -> None:
-        """Per-world map of awake grains and the rock boxes for ``_quiet_soil_flags``."""
-        resolution = scenes[0].resolution if scenes else 1.0
-        self._quiet_cell = 1.5 * resolution + QUIET_SOIL_REACH
-        side = int(np.ceil(2 * PARTICLE_REGION / self._quiet_cell))
-        self._quiet_dims = wp.vec3i(side, side, side)
-        used = bool(self.model.particle_count and self.settings.quiet_soil)
-        shape = (self.num_envs, side, side, side) if used else (1, 1, 1, 1)
-        self._awake_cells = wp.zeros(shape, dtype=wp.uint8)
-        shape_body = self.model.shape_body.numpy()
-        rock_shapes = np.flatnonzero(np.isin(shape_body, self.rock_bodies))
-        env_of_body = {int(b): e for e, b in enumerate(self.rock_bodies)}
-        self._rock_shape_wp = wp.array(rock_shapes.astype(np.int32), dtype=wp.int32)
-        self._rock_shape_env_wp = wp.array(np.array([env_of_body[int(shape_body[k])] for k in rock_shapes],
-                                                    dtype=np.int32), dtype=wp.int32)
-        self._particle_world_wp = wp.array(self.particle_world.astype(np.int32), dtype=wp.int32)
 
     def _size_particle_grid(self, model, origins: np.ndarray, resolution: float) -> None:
         """Replace Newton's 128³ particle hash grid by one that spans the worlds' particle regions.
@@ -463,7 +442,7 @@ class NewtonBackend:
         """
         dt = duration / self.settings.substeps
         increment = (np.asarray(bucket_target, dtype=np.float32) - self.bucket_pose) / self.settings.substeps
-        with wp.ScopedDevice(self.device):
+        with wp.ScopedDevice(self.device), _sleepers_skipped():
             self._increment.assign(increment)
             if self.settings.capture:
                 self._replay_substeps(dt)
@@ -516,25 +495,11 @@ class NewtonBackend:
                 wp.launch(_wake_rock_contacts, dim=contacts.soft_contact_max,
                           inputs=[contacts.soft_contact_count, contacts.soft_contact_particle,
                                   contacts.soft_contact_shape, model.shape_body, self.state_0.body_qd,
-                                  self._awake, cfg.sleep_speed])
+                                  self._body_env, self._load, self._awake, cfg.sleep_speed,
+                                  cfg.free_wake_speed, DRIVEN_LOAD])
                 wp.launch(_sleep_particles, dim=model.particle_count,
-                          inputs=[self.state_0.particle_qd, model.particle_mass, model.particle_inv_mass,
+                          inputs=[self.state_0.particle_qd, self._awake_inv_mass, model.particle_inv_mass,
                                   self._calm, self._awake, cfg.sleep_speed, cfg.sleep_steps])
-                if cfg.quiet_soil:
-                    self._flag_quiet_soil()
-
-    def _flag_quiet_soil(self) -> None:
-        model, q = self.model, self.state_0.particle_q
-        self._awake_cells.zero_()
-        wp.launch(_mark_awake_cells, dim=model.particle_count,
-                  inputs=[q, model.particle_inv_mass, self._particle_world_wp, self._origin_wp, self._quiet_cell,
-                          self._quiet_dims, self._awake_cells])
-        wp.launch(_mark_rock_cells, dim=len(self._rock_shape_wp),
-                  inputs=[self._rock_shape_wp, self._rock_shape_env_wp, model.shape_body, model.shape_transform,
-                          self.state_0.body_q, self._origin_wp, self._quiet_cell, self._quiet_dims, self._awake_cells])
-        wp.launch(_quiet_soil_flags, dim=model.particle_count,
-                  inputs=[q, model.particle_inv_mass, self._particle_world_wp, self._origin_wp, self._quiet_cell,
-                          self._quiet_dims, self._awake_cells, model.particle_flags])
 
     def bucket_load(self) -> np.ndarray:
         """The rock's contact force on each bucket in the last substep (N, 3) [N], world axes."""

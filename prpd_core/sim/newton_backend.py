@@ -15,6 +15,7 @@ import numpy as np
 import warp as wp
 from newton import ParticleFlags
 
+from prpd_core.errors import PrpdError
 from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_THICKNESS, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
 WORLD_SPACING = 1.0
@@ -25,6 +26,12 @@ HASH_GRID_MAX_CELLS = 128**3
 """Newton's default particle hash grid (128³ cells), cleared at every substep: the most cells we allow."""
 PARTICLE_REGION = 0.35
 """Half side [m] around each world's origin, and height above it, that holds its particles (tray, spills)."""
+SOFT_CONTACTS_PER_GRAIN = 6
+"""Soft-contact buffer per grain. Newton sizes it for every grain touching every shape of its world (145
+shapes per world at Δ10); the scripted scoop peaks at 1.3-3.2 per grain (Δ20-Δ70). The solver loops over
+the whole buffer in every iteration, so its size is its cost; an overflow is an error, never silent."""
+RIGID_CONTACTS_PER_CUBE, RIGID_CONTACTS_PER_ENV = 8, 128
+"""Rigid-contact buffer: per rock cube plus per world (the scoop peaks at 3.1-17.6 per cube, 18-50 per world)."""
 RIGID_GAP = 0.01
 """Speculative contact distance [m]; Newton's 0.1 m default makes hundreds of idle contacts per rock."""
 GROUP_STATIC, GROUP_BUCKET, GROUP_ROCK = 1, 2, -1  # rock (-1) meets both; bucket (2) meets the rock only
@@ -236,6 +243,13 @@ def _sleepers_skipped():
 
 
 @wp.kernel
+def _note_contact_peaks(soft_count: wp.array[wp.int32], rigid_count: wp.array[wp.int32], peak: wp.array[wp.int32]):
+    """Keep the largest soft and rigid contact counts (counts go on past the buffer when it overflows)."""
+    wp.atomic_max(peak, 0, soft_count[0])
+    wp.atomic_max(peak, 1, rigid_count[0])
+
+
+@wp.kernel
 def _limit_rock_speed(rock_body: wp.array[wp.int32], body_qd: wp.array[wp.spatial_vector], max_rise: float,
                       max_horizontal: float, max_spin: float):
     """Clamp each rock's upward, horizontal and angular speed (``scene.RockSpeedLimit``)."""
@@ -318,7 +332,11 @@ class NewtonBackend:
         )
         self.state_0, self.state_1 = model.state(), model.state()
         self.control = model.control()
-        self.pipeline = newton.CollisionPipeline(model)
+        cubes = sum(len(sc.rock_cube_offsets) for sc in scenes)
+        self._contact_budget = (max(64, SOFT_CONTACTS_PER_GRAIN * model.particle_count),
+                                RIGID_CONTACTS_PER_CUBE * cubes + RIGID_CONTACTS_PER_ENV * len(scenes))
+        self.pipeline = newton.CollisionPipeline(model, soft_contact_max=self._contact_budget[0],
+                                                 rigid_contact_max=self._contact_budget[1])
         self.contacts = self.pipeline.contacts()
         self.observables = self.solver.observables({self.solver.ObservableKind.CONTACT_F}, contacts=self.contacts)
         body_env = np.full(model.body_count, -1, dtype=np.int32)
@@ -357,6 +375,7 @@ class NewtonBackend:
         self._pose.assign(self.bucket_pose)
         with wp.ScopedDevice(self.device):
             self._increment = wp.zeros(self.num_envs, dtype=wp.vec4)
+            self._contact_peak = wp.zeros(2, dtype=wp.int32)
             self._drive(self._increment, 1.0)
         self._graphs: dict[tuple[float, int], tuple] = {}
         """(dt, id of the starting state) -> (recorded graph, (state_0, state_1) after it)."""
@@ -452,6 +471,16 @@ class NewtonBackend:
             self._increment.zero_()
             self._drive(self._increment, dt)
         self.bucket_pose = self._pose.numpy().copy()
+        self._check_contact_budget()
+
+    def _check_contact_budget(self) -> None:
+        """Raise if a substep found more contacts than the buffers hold (Newton would have dropped some)."""
+        peak = self._contact_peak.numpy()
+        for kind, found, budget in zip(("soft", "rigid"), peak, self._contact_budget, strict=True):
+            if found > budget:
+                raise PrpdError(f"{kind} contact buffer overflow at Δ{self.scenes[0].resolution * 1e3:g} mm: "
+                                f"{int(found)} contacts for {budget} slots; raise SOFT_CONTACTS_PER_GRAIN / "
+                                "RIGID_CONTACTS_PER_CUBE in prpd_core/sim/newton_backend.py")
 
     def _replay_substeps(self, dt: float) -> None:
         """Run the substep loop as a graph recorded for this time step and starting state buffer.
@@ -481,6 +510,8 @@ class NewtonBackend:
         for _ in range(cfg.substeps):
             self._drive(self._increment, dt)
             self.pipeline.collide(self.state_0, contacts)
+            wp.launch(_note_contact_peaks, dim=1,
+                      inputs=[contacts.soft_contact_count, contacts.rigid_contact_count, self._contact_peak])
             self.solver.step(self.state_0, self.state_1, self.control, contacts, dt, observables=self.observables)
             self.state_0, self.state_1 = self.state_1, self.state_0
             wp.launch(_limit_rock_speed, dim=self.num_envs,

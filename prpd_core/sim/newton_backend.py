@@ -16,6 +16,7 @@ import warp as wp
 from newton import ParticleFlags
 
 from prpd_core.errors import PrpdError
+from prpd_core.sim.grain_contacts import GrainContacts
 from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_THICKNESS, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
 WORLD_SPACING = 1.0
@@ -32,6 +33,9 @@ shapes per world at Δ10); the scripted scoop peaks at 1.3-3.2 per grain (Δ20-�
 the whole buffer in every iteration, so its size is its cost; an overflow is an error, never silent."""
 RIGID_CONTACTS_PER_CUBE, RIGID_CONTACTS_PER_ENV = 8, 128
 """Rigid-contact buffer: per rock cube plus per world (the scoop peaks at 3.1-17.6 per cube, 18-50 per world)."""
+GRAIN_CONTACTS_BELOW_MM = 15.0
+"""Finer than this Δ, grain-box contacts come from ``grain_contacts`` (Δ10 4 envs: 185 -> 85 ms per step);
+at Δ20 and coarser Newton's pair pass is the faster (Δ20 40 vs 51 ms, Δ30 6.6 vs 9.3 ms)."""
 RIGID_GAP = 0.01
 """Speculative contact distance [m]; Newton's 0.1 m default makes hundreds of idle contacts per rock."""
 GROUP_STATIC, GROUP_BUCKET, GROUP_ROCK = 1, 2, -1  # rock (-1) meets both; bucket (2) meets the rock only
@@ -54,6 +58,9 @@ class SolverSettings:
     slower, it settles on sleeping grains as on ground (its XPBD rest jitter reaches ``sleep_speed``)."""
     capture: bool = True
     """Record the substep loop into a Warp graph once and replay it (bit-identical, less launch overhead)."""
+    grain_contacts: bool = True
+    """Find grain-box contacts by shape (``prpd_core.sim.grain_contacts``, bit-identical) instead of
+    Newton's pass over every grain-shape pair."""
 
 
 DRIVEN_LOAD = 0.1
@@ -273,8 +280,11 @@ def settings_for(resolution_mm: float) -> SolverSettings:
     XPBD sums the particle-contact corrections on a body (Jacobi). On sleeping (infinite-mass) grains the
     rock would get the full correction once per grain under it, about (50 mm / Δ)² grains, and explode;
     scaling the relaxation by (Δ / 50 mm)² keeps the summed correction near half the penetration.
+    Grain contacts are found by shape below Δ = GRAIN_CONTACTS_BELOW_MM, where rocks have enough cubes for it
+    to pay (same contacts either way).
     """
-    return SolverSettings(soft_contact_relaxation=float(min(0.9, 0.5 * (resolution_mm / 50.0) ** 2)))
+    return SolverSettings(soft_contact_relaxation=float(min(0.9, 0.5 * (resolution_mm / 50.0) ** 2)),
+                          grain_contacts=resolution_mm < GRAIN_CONTACTS_BELOW_MM)
 
 
 class NewtonBackend:
@@ -337,6 +347,11 @@ class NewtonBackend:
                                 RIGID_CONTACTS_PER_CUBE * cubes + RIGID_CONTACTS_PER_ENV * len(scenes))
         self.pipeline = newton.CollisionPipeline(model, soft_contact_max=self._contact_budget[0],
                                                  rigid_contact_max=self._contact_budget[1])
+        self._grain_contacts = None
+        if self.settings.grain_contacts and model.particle_count:
+            with wp.ScopedDevice(self.device):
+                self._grain_contacts = GrainContacts(model, self.pipeline, self.rock_bodies, self._grid_dims,
+                                                     self.pipeline.soft_contact_gap)
         self.contacts = self.pipeline.contacts()
         self.observables = self.solver.observables({self.solver.ObservableKind.CONTACT_F}, contacts=self.contacts)
         body_env = np.full(model.body_count, -1, dtype=np.int32)
@@ -387,6 +402,7 @@ class NewtonBackend:
         90 % of an agent step at Δ70 with one env. A grid with one cell per Δ over the occupied box (capped
         at 128³ cells, beyond which cells wrap and alias as before) finds the same neighbours.
         """
+        self._grid_dims = (1, 1, 1)
         if model.particle_count < 2:
             return
         low = origins.min(axis=0) - PARTICLE_REGION
@@ -395,8 +411,9 @@ class NewtonBackend:
         excess = float(np.prod(cells)) / HASH_GRID_MAX_CELLS
         if excess > 1.0:
             cells[:2] = np.maximum(1, np.floor(cells[:2] / np.sqrt(excess))).astype(int)
+        self._grid_dims = tuple(int(c) for c in cells)
         with wp.ScopedDevice(self.device):
-            model.particle_grid = wp.HashGrid(*(int(c) for c in cells))
+            model.particle_grid = wp.HashGrid(*self._grid_dims)
             model.particle_grid.reserve(model.particle_count)
 
     def _origin(self, env: int) -> np.ndarray:
@@ -510,6 +527,9 @@ class NewtonBackend:
         for _ in range(cfg.substeps):
             self._drive(self._increment, dt)
             self.pipeline.collide(self.state_0, contacts)
+            if self._grain_contacts is not None:
+                self._grain_contacts.collide(self.state_0, contacts, self.pipeline.narrow_phase.shape_aabb_lower,
+                                             self.pipeline.narrow_phase.shape_aabb_upper)
             wp.launch(_note_contact_peaks, dim=1,
                       inputs=[contacts.soft_contact_count, contacts.rigid_contact_count, self._contact_peak])
             self.solver.step(self.state_0, self.state_1, self.control, contacts, dt, observables=self.observables)

@@ -253,6 +253,40 @@ def _limit_rock_speed(rock_body: wp.array[wp.int32], body_qd: wp.array[wp.spatia
     body_qd[b] = wp.spatial_vector(wp.vec3(v[0] * k, v[1] * k, wp.min(v[2], max_rise)), w)
 
 
+def merge_cells(cells: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Cover integer cells exactly with few boxes, each ``(low, high)`` inclusive cell corners.
+
+    Greedy: from each uncovered cell (in sorted order) grow a box along x, then y, then z while every cell
+    it would add is a free rock cell. The union is the same solid, so the rock collides as before, but the
+    particle-shape candidate pairs (every grain with every shape of its world, tested at every substep) drop
+    with the shape count: at Δ10 a rock of ~125 cubes was 90 % of all pairs.
+    """
+    free = {tuple(c) for c in cells.tolist()}
+    boxes = []
+    for start in sorted(free):
+        if start not in free:
+            continue
+        low = np.array(start)
+        high = low.copy()
+        for axis in range(3):
+            while True:
+                grow_low, grow_high = low.copy(), high.copy()
+                grow_low[axis] = grow_high[axis] = high[axis] + 1
+                layer = [tuple(int(v) for v in c) for c in _box_cells(grow_low, grow_high)]
+                if not all(c in free for c in layer):
+                    break
+                high[axis] += 1
+        for c in _box_cells(low, high):
+            free.discard(tuple(int(v) for v in c))
+        boxes.append((low, high))
+    return boxes
+
+
+def _box_cells(low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    axes = [np.arange(lo, hi + 1) for lo, hi in zip(low, high, strict=True)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
 def settings_for(resolution_mm: float) -> SolverSettings:
     """Solver settings at resolution Δ.
 
@@ -319,6 +353,7 @@ class NewtonBackend:
         self.state_0, self.state_1 = model.state(), model.state()
         self.control = model.control()
         self.pipeline = newton.CollisionPipeline(model)
+        self._drop_inert_soft_pairs(model)
         self.contacts = self.pipeline.contacts()
         self.observables = self.solver.observables({self.solver.ObservableKind.CONTACT_F}, contacts=self.contacts)
         body_env = np.full(model.body_count, -1, dtype=np.int32)
@@ -360,6 +395,22 @@ class NewtonBackend:
             self._drive(self._increment, 1.0)
         self._graphs: dict[tuple[float, int], tuple] = {}
         """(dt, id of the starting state) -> (recorded graph, (state_0, state_1) after it)."""
+
+    def _drop_inert_soft_pairs(self, model) -> None:
+        """Drop the candidate particle-shape pairs whose shape never meets particles (the bucket's boxes).
+
+        Newton pairs every particle with every shape of its world and tests each pair at every substep;
+        the kernel returns at once for a shape without particle collision, so the contacts are the same.
+        """
+        pairs = self.pipeline.soft_rigid_contact_pairs
+        if len(pairs) == 0:
+            return
+        host = pairs.numpy()
+        collides = (model.shape_flags.numpy() & int(self._newton.ShapeFlags.COLLIDE_PARTICLES)) != 0
+        keep = host[collides[host[:, 1]]]
+        with wp.ScopedDevice(self.device):
+            self.pipeline.soft_rigid_contact_pairs = wp.array(keep, dtype=wp.vec2i)
+        self.pipeline._soft_contact_pair_count = len(keep)  # Newton 1.8.0: the launch size of that kernel
 
     def _size_particle_grid(self, model, origins: np.ndarray, resolution: float) -> None:
         """Replace Newton's 128³ particle hash grid by one that spans the worlds' particle regions.
@@ -407,10 +458,14 @@ class NewtonBackend:
             xform=wp.transform(wp.vec3(*(origin + scene.rock_position)), wp.quat_identity()),
             mass=scene.rock_mass, inertia=inertia, lock_inertia=True,
         )
-        h = scene.resolution / 2
-        for offset in scene.rock_cube_offsets:
-            builder.add_shape_box(body, xform=wp.transform(wp.vec3(*offset), wp.quat_identity()),
-                                  hx=h, hy=h, hz=h, cfg=cfg)
+        d = scene.resolution
+        origin_cell = scene.rock_cube_offsets[0]
+        cells = np.round((scene.rock_cube_offsets - origin_cell) / d).astype(int)
+        for low, high in merge_cells(cells):
+            centre = origin_cell + (low + high) * d / 2
+            hx, hy, hz = ((high - low + 1) * d / 2).tolist()
+            builder.add_shape_box(body, xform=wp.transform(wp.vec3(*centre), wp.quat_identity()),
+                                  hx=hx, hy=hy, hz=hz, cfg=cfg)
         return body
 
     def _add_bucket(self, builder, scene: Scene, origin: np.ndarray) -> int:

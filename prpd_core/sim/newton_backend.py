@@ -16,7 +16,6 @@ import warp as wp
 from newton import ParticleFlags
 
 from prpd_core.errors import PrpdError
-from prpd_core.sim.grain_contacts import GrainContacts
 from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_THICKNESS, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
 WORLD_SPACING = 1.0
@@ -33,9 +32,6 @@ shapes per world at Δ10); the scripted scoop peaks at 1.3-3.2 per grain (Δ20-�
 the whole buffer in every iteration, so its size is its cost; an overflow is an error, never silent."""
 RIGID_CONTACTS_PER_CUBE, RIGID_CONTACTS_PER_ENV = 8, 128
 """Rigid-contact buffer: per rock cube plus per world (the scoop peaks at 3.1-17.6 per cube, 18-50 per world)."""
-GRAIN_CONTACTS_BELOW_MM = 15.0
-"""Finer than this Δ, grain-box contacts come from ``grain_contacts`` (Δ10 4 envs: 185 -> 85 ms per step);
-at Δ20 and coarser Newton's pair pass is the faster (Δ20 40 vs 51 ms, Δ30 6.6 vs 9.3 ms)."""
 RIGID_GAP = 0.01
 """Speculative contact distance [m]; Newton's 0.1 m default makes hundreds of idle contacts per rock."""
 GROUP_STATIC, GROUP_BUCKET, GROUP_ROCK = 1, 2, -1  # rock (-1) meets both; bucket (2) meets the rock only
@@ -58,9 +54,6 @@ class SolverSettings:
     slower, it settles on sleeping grains as on ground (its XPBD rest jitter reaches ``sleep_speed``)."""
     capture: bool = True
     """Record the substep loop into a Warp graph once and replay it (bit-identical, less launch overhead)."""
-    grain_contacts: bool = True
-    """Find grain-box contacts by shape (``prpd_core.sim.grain_contacts``, bit-identical) instead of
-    Newton's pass over every grain-shape pair."""
 
 
 DRIVEN_LOAD = 0.1
@@ -274,17 +267,48 @@ def _limit_rock_speed(rock_body: wp.array[wp.int32], body_qd: wp.array[wp.spatia
     body_qd[b] = wp.spatial_vector(wp.vec3(v[0] * k, v[1] * k, wp.min(v[2], max_rise)), w)
 
 
+def merge_cells(cells: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Cover integer cells exactly with few boxes, each ``(low, high)`` inclusive cell corners.
+
+    Greedy: from each uncovered cell (in sorted order) grow a box along x, then y, then z while every cell
+    it would add is a free rock cell. The union is the same solid, so the rock collides as before, but the
+    particle-shape candidate pairs (every grain with every shape of its world, tested at every substep) drop
+    with the shape count: at Δ10 a rock of ~125 cubes was 90 % of all pairs.
+    """
+    free = {tuple(c) for c in cells.tolist()}
+    boxes = []
+    for start in sorted(free):
+        if start not in free:
+            continue
+        low = np.array(start)
+        high = low.copy()
+        for axis in range(3):
+            while True:
+                grow_low, grow_high = low.copy(), high.copy()
+                grow_low[axis] = grow_high[axis] = high[axis] + 1
+                layer = [tuple(int(v) for v in c) for c in _box_cells(grow_low, grow_high)]
+                if not all(c in free for c in layer):
+                    break
+                high[axis] += 1
+        for c in _box_cells(low, high):
+            free.discard(tuple(int(v) for v in c))
+        boxes.append((low, high))
+    return boxes
+
+
+def _box_cells(low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    axes = [np.arange(lo, hi + 1) for lo, hi in zip(low, high, strict=True)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
 def settings_for(resolution_mm: float) -> SolverSettings:
     """Solver settings at resolution Δ.
 
     XPBD sums the particle-contact corrections on a body (Jacobi). On sleeping (infinite-mass) grains the
     rock would get the full correction once per grain under it, about (50 mm / Δ)² grains, and explode;
     scaling the relaxation by (Δ / 50 mm)² keeps the summed correction near half the penetration.
-    Grain contacts are found by shape below Δ = GRAIN_CONTACTS_BELOW_MM, where rocks have enough cubes for it
-    to pay (same contacts either way).
     """
-    return SolverSettings(soft_contact_relaxation=float(min(0.9, 0.5 * (resolution_mm / 50.0) ** 2)),
-                          grain_contacts=resolution_mm < GRAIN_CONTACTS_BELOW_MM)
+    return SolverSettings(soft_contact_relaxation=float(min(0.9, 0.5 * (resolution_mm / 50.0) ** 2)))
 
 
 class NewtonBackend:
@@ -347,11 +371,7 @@ class NewtonBackend:
                                 RIGID_CONTACTS_PER_CUBE * cubes + RIGID_CONTACTS_PER_ENV * len(scenes))
         self.pipeline = newton.CollisionPipeline(model, soft_contact_max=self._contact_budget[0],
                                                  rigid_contact_max=self._contact_budget[1])
-        self._grain_contacts = None
-        if self.settings.grain_contacts and model.particle_count:
-            with wp.ScopedDevice(self.device):
-                self._grain_contacts = GrainContacts(model, self.pipeline, self.rock_bodies, self._grid_dims,
-                                                     self.pipeline.soft_contact_gap)
+        self._drop_inert_soft_pairs(model)
         self.contacts = self.pipeline.contacts()
         self.observables = self.solver.observables({self.solver.ObservableKind.CONTACT_F}, contacts=self.contacts)
         body_env = np.full(model.body_count, -1, dtype=np.int32)
@@ -395,6 +415,22 @@ class NewtonBackend:
         self._graphs: dict[tuple[float, int], tuple] = {}
         """(dt, id of the starting state) -> (recorded graph, (state_0, state_1) after it)."""
 
+    def _drop_inert_soft_pairs(self, model) -> None:
+        """Drop the candidate particle-shape pairs whose shape never meets particles (the bucket's boxes).
+
+        Newton pairs every particle with every shape of its world and tests each pair at every substep;
+        the kernel returns at once for a shape without particle collision, so the contacts are the same.
+        """
+        pairs = self.pipeline.soft_rigid_contact_pairs
+        if len(pairs) == 0:
+            return
+        host = pairs.numpy()
+        collides = (model.shape_flags.numpy() & int(self._newton.ShapeFlags.COLLIDE_PARTICLES)) != 0
+        keep = host[collides[host[:, 1]]]
+        with wp.ScopedDevice(self.device):
+            self.pipeline.soft_rigid_contact_pairs = wp.array(keep, dtype=wp.vec2i)
+        self.pipeline._soft_contact_pair_count = len(keep)  # Newton 1.8.0: the launch size of that kernel
+
     def _size_particle_grid(self, model, origins: np.ndarray, resolution: float) -> None:
         """Replace Newton's 128³ particle hash grid by one that spans the worlds' particle regions.
 
@@ -402,7 +438,6 @@ class NewtonBackend:
         90 % of an agent step at Δ70 with one env. A grid with one cell per Δ over the occupied box (capped
         at 128³ cells, beyond which cells wrap and alias as before) finds the same neighbours.
         """
-        self._grid_dims = (1, 1, 1)
         if model.particle_count < 2:
             return
         low = origins.min(axis=0) - PARTICLE_REGION
@@ -411,9 +446,8 @@ class NewtonBackend:
         excess = float(np.prod(cells)) / HASH_GRID_MAX_CELLS
         if excess > 1.0:
             cells[:2] = np.maximum(1, np.floor(cells[:2] / np.sqrt(excess))).astype(int)
-        self._grid_dims = tuple(int(c) for c in cells)
         with wp.ScopedDevice(self.device):
-            model.particle_grid = wp.HashGrid(*self._grid_dims)
+            model.particle_grid = wp.HashGrid(*(int(c) for c in cells))
             model.particle_grid.reserve(model.particle_count)
 
     def _origin(self, env: int) -> np.ndarray:
@@ -443,10 +477,14 @@ class NewtonBackend:
             xform=wp.transform(wp.vec3(*(origin + scene.rock_position)), wp.quat_identity()),
             mass=scene.rock_mass, inertia=inertia, lock_inertia=True,
         )
-        h = scene.resolution / 2
-        for offset in scene.rock_cube_offsets:
-            builder.add_shape_box(body, xform=wp.transform(wp.vec3(*offset), wp.quat_identity()),
-                                  hx=h, hy=h, hz=h, cfg=cfg)
+        d = scene.resolution
+        origin_cell = scene.rock_cube_offsets[0]
+        cells = np.round((scene.rock_cube_offsets - origin_cell) / d).astype(int)
+        for low, high in merge_cells(cells):
+            centre = origin_cell + (low + high) * d / 2
+            hx, hy, hz = ((high - low + 1) * d / 2).tolist()
+            builder.add_shape_box(body, xform=wp.transform(wp.vec3(*centre), wp.quat_identity()),
+                                  hx=hx, hy=hy, hz=hz, cfg=cfg)
         return body
 
     def _add_bucket(self, builder, scene: Scene, origin: np.ndarray) -> int:
@@ -527,9 +565,6 @@ class NewtonBackend:
         for _ in range(cfg.substeps):
             self._drive(self._increment, dt)
             self.pipeline.collide(self.state_0, contacts)
-            if self._grain_contacts is not None:
-                self._grain_contacts.collide(self.state_0, contacts, self.pipeline.narrow_phase.shape_aabb_lower,
-                                             self.pipeline.narrow_phase.shape_aabb_upper)
             wp.launch(_note_contact_peaks, dim=1,
                       inputs=[contacts.soft_contact_count, contacts.rigid_contact_count, self._contact_peak])
             self.solver.step(self.state_0, self.state_1, self.control, contacts, dt, observables=self.observables)

@@ -1,4 +1,4 @@
-"""The Newton backend's speed-ups change no result: graph replay, grain contacts by shape, sized buffers."""
+"""The Newton backend's speed-ups change no result: graph replay and contact buffers sized to the scene."""
 
 from __future__ import annotations
 
@@ -29,7 +29,6 @@ def _scoop(resolution: float, steps: int, num_envs: int = 2, **settings) -> np.n
             policy.reset()
     backend = env.backend
     assert bool(backend._graphs) == backend.settings.capture  # the path under test was the one taken
-    assert (backend._grain_contacts is not None) == backend.settings.grain_contacts
     env.close()
     return np.array(out)
 
@@ -39,13 +38,6 @@ def test_graph_replay_is_bit_identical_to_launching_every_kernel(resolution: flo
     replayed = _scoop(resolution, 14, capture=True, substeps=substeps)  # an odd count swaps the states
     launched = _scoop(resolution, 14, capture=False, substeps=substeps)
     assert np.array_equal(replayed, launched)
-
-
-def test_grain_contacts_by_shape_are_newtons_contacts_in_newtons_order() -> None:
-    ours = _scoop(10.0, 8, grain_contacts=True)
-    newtons = _scoop(10.0, 8, grain_contacts=False)
-    assert np.array_equal(ours, newtons)
-    assert np.abs(np.diff(ours[:, :, 4:8], axis=0)).max() > 0  # the bucket moved: there was something to match
 
 
 def test_an_overflowing_contact_buffer_is_an_error_not_lost_contacts() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import platform
 import sys
@@ -70,6 +71,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     check.add_argument("--resolution", type=float, required=True, help="Δ in mm, in [5, 100]")
     check.add_argument("--envs", type=int, default=16, help="environments per batch (default 16)")
     check.add_argument("--episodes", type=int, default=64, help="scripted episodes (default 64; 0 skips)")
+    check.add_argument("--paper-scenes", type=int, default=0, metavar="N",
+                       help="also run the rest checks on N scenes drawn with the paper's DR, tall and perched "
+                       "rocks included, in one batch of N envs (default 0 = skip; the physics bar uses 64)")
     _common(check)
     check.set_defaults(func=cmd_check)
 
@@ -138,13 +142,20 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Run the sanity checks; exit 1 if any fails."""
-    from prpd_core.sim.checks import run_checks
+    from prpd_core.sim.checks import paper_rest_checks, run_checks
     from prpd_core.sim.env import EnvConfig
 
     config = EnvConfig(resolution_mm=check_resolution_mm(args.resolution), num_envs=args.envs,
                        dr_profile="nominal", backend=args.backend, device=args.device).validated()
+    if args.paper_scenes < 0:
+        raise PrpdError(f"--paper-scenes must be >= 0, got {args.paper_scenes}")
     with console.status(f"checking Δ={args.resolution:g} mm with {args.envs} envs on {args.backend}"):
         results = run_checks(config, args.episodes)
+    if args.paper_scenes:
+        with console.status(f"rest checks on {args.paper_scenes} paper-DR scenes at Δ={args.resolution:g} mm"):
+            results += [dataclasses.replace(r, name=f"paper DR, {args.paper_scenes} scenes: {r.name}")
+                        for r in paper_rest_checks(args.resolution, args.paper_scenes, backend=args.backend,
+                                                   device=args.device)]
     table = Table(title=f"sanity checks, Δ={args.resolution:g} mm, {args.backend}")
     for col in ("check", "value", "bound", "unit", "result"):
         table.add_column(col)
@@ -153,6 +164,7 @@ def cmd_check(args: argparse.Namespace) -> int:
                       "[green]pass[/]" if r.passed else "[red]FAIL[/]")
     console.print(table)
     _write_json(args.json, {"resolution_mm": args.resolution, "backend": args.backend, "envs": args.envs,
+                            "episodes": args.episodes, "paper_scenes": args.paper_scenes,
                             "checks": [{**r.__dict__, "passed": r.passed} for r in results]})
     return 0 if all(r.passed for r in results) else 1
 

@@ -27,10 +27,11 @@ def test_bad_input_is_one_line_naming_the_value(args, named):
 def test_check_writes_numbers_with_bounds(tmp_path):
     out = tmp_path / "check.json"
     proc = subprocess.run([*PRPD, "sim", "check", "--resolution", "70", "--envs", "2", "--episodes", "0",
-                           "--json", str(out)], capture_output=True, text=True, timeout=600)
+                           "--paper-scenes", "3", "--json", str(out)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     report = json.loads(out.read_text())
     assert report["checks"], report
+    assert sum(c["name"].startswith("paper DR, 3 scenes: ") for c in report["checks"]) == 6
     for check in report["checks"]:
         assert {"name", "value", "bound", "passed"} <= set(check), check
         assert check["passed"], check

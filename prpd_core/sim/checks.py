@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,8 +96,10 @@ def sweep_check(env: ExcavationVecEnv) -> list[CheckResult]:
             CheckResult("rock displacement during that sweep (max over envs)", float(rock_moved * 1e3), 5.0, "mm")]
 
 
-def scripted_success(env: ExcavationVecEnv, episodes: int) -> CheckResult:
-    """Success rate of the scripted scoop over ``episodes`` episodes (waves of ``env.num_envs``)."""
+def scripted_success(env: ExcavationVecEnv, episodes: int,
+                     progress: Callable[[str], None] | None = None) -> CheckResult:
+    """Success rate of the scripted scoop over ``episodes`` episodes (waves of ``env.num_envs``); ``progress``
+    gets one line per wave."""
     wins, done = 0, 0
     policy = ScriptedScoop(env.num_envs)
     while done < episodes:
@@ -108,18 +111,24 @@ def scripted_success(env: ExcavationVecEnv, episodes: int) -> CheckResult:
         take = min(env.num_envs, episodes - done)
         wins += int(extras["success"][:take].sum())
         done += take
+        if progress:
+            progress(f"scripted scoop: {wins}/{done} of {episodes} episodes succeeded")
     return CheckResult(f"scripted scoop success ({env.config.dr_profile} DR, {episodes} episodes)",
                        wins / done, 0.8, "", at_least=True)
 
 
-def run_checks(config: EnvConfig, episodes: int) -> list[CheckResult]:
-    """All sanity checks for one backend and resolution (DR off)."""
+def run_checks(config: EnvConfig, episodes: int, progress: Callable[[str], None] | None = None) -> list[CheckResult]:
+    """All sanity checks for one backend and resolution (DR off); ``progress`` gets a line per phase."""
+    say = progress or (lambda line: None)
     nominal = EnvConfig(**{**config.__dict__, "dr_profile": "nominal"})
     env = ExcavationVecEnv(nominal)
-    results = [*rest_checks(env), *sweep_check(env)]
+    say("rest checks")
+    results = rest_checks(env)
+    say("sweep beside the rock")
+    results += sweep_check(env)
     if episodes > 0:
         env.reset()
-        results.append(scripted_success(env, episodes))
+        results.append(scripted_success(env, episodes, progress))
     env.close()
     return results
 

@@ -149,13 +149,17 @@ def cmd_check(args: argparse.Namespace) -> int:
                        dr_profile="nominal", backend=args.backend, device=args.device).validated()
     if args.paper_scenes < 0:
         raise PrpdError(f"--paper-scenes must be >= 0, got {args.paper_scenes}")
-    with console.status(f"checking Δ={args.resolution:g} mm with {args.envs} envs on {args.backend}"):
-        results = run_checks(config, args.episodes)
+
+    def progress(line: str) -> None:
+        console.print(f"[{time.perf_counter() - t0:6.0f} s] Δ={args.resolution:g} mm: {line}")
+
+    t0 = time.perf_counter()
+    results = run_checks(config, args.episodes, progress)
     if args.paper_scenes:
-        with console.status(f"rest checks on {args.paper_scenes} paper-DR scenes at Δ={args.resolution:g} mm"):
-            results += [dataclasses.replace(r, name=f"paper DR, {args.paper_scenes} scenes: {r.name}")
-                        for r in paper_rest_checks(args.resolution, args.paper_scenes, backend=args.backend,
-                                                   device=args.device)]
+        progress(f"rest checks on {args.paper_scenes} paper-DR scenes")
+        results += [dataclasses.replace(r, name=f"paper DR, {args.paper_scenes} scenes: {r.name}")
+                    for r in paper_rest_checks(args.resolution, args.paper_scenes, backend=args.backend,
+                                               device=args.device)]
     table = Table(title=f"sanity checks, Δ={args.resolution:g} mm, {args.backend}")
     for col in ("check", "value", "bound", "unit", "result"):
         table.add_column(col)

@@ -17,13 +17,14 @@
 # Network: MLP (configs/prpd_cpu_lstm.yaml has the paper's recurrent network; its updates cost about the same).
 # K = 8 minibatches x 5 epochs of 1,024 samples: the update takes ~1 s against 9-50 s of simulation.
 seed: 0
-torch_threads: 1           # the simulator uses the other core
+torch_threads: 1           # the learner's update; the simulator's workers wait meanwhile
 env:
   task: excavation
   num_envs: 64
   dr_profile: paper
   backend: newton
   device: cpu
+  workers: 0               # simulator processes, 0 = one per core (docs/decisions.md, sharded environments)
 schedule:
   mode: prpd
   ladder: [70, 50, 30]

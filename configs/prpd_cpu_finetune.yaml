@@ -9,13 +9,14 @@
 #
 #   prpd train --config configs/prpd_cpu_finetune.yaml --out runs/NAME   # after a prpd_cpu.yaml run in runs/cpu
 seed: 0
-torch_threads: 1           # the simulator uses the other core
+torch_threads: 1           # the learner's update; the simulator's workers wait meanwhile
 env:
   task: excavation
   num_envs: 64
   dr_profile: paper
   backend: newton
   device: cpu
+  workers: 0               # simulator processes, 0 = one per core (docs/decisions.md, sharded environments)
 schedule:
   mode: fixed
   fixed_resolution: 30

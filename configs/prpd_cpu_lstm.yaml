@@ -10,13 +10,14 @@
 # iteration, so the network is not what the run pays for.
 # Everything else, and the reasoning for the ladder and batch, is as in configs/prpd_cpu.yaml.
 seed: 0
-torch_threads: 1           # the simulator uses the other core
+torch_threads: 1           # the learner's update; the simulator's workers wait meanwhile
 env:
   task: excavation
   num_envs: 64
   dr_profile: paper
   backend: newton
   device: cpu
+  workers: 0               # simulator processes, 0 = one per core (docs/decisions.md, sharded environments)
 schedule:
   mode: prpd
   ladder: [70, 50, 30]

@@ -10,6 +10,7 @@ env:
   dr_profile: paper
   backend: newton
   device: cuda
+  workers: 1               # one simulator process: on a GPU the batch is parallel already
 schedule:
   mode: prpd
   ladder: [70, 60, 50, 40, 30, 20, 10]

@@ -23,6 +23,7 @@ env:
   dr_profile: nominal
   backend: newton
   device: cpu
+  workers: 0               # simulator processes, 0 = one per core (docs/decisions.md, sharded environments)
 schedule:
   mode: prpd
   ladder: [70, 60]

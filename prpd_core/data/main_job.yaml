@@ -13,6 +13,7 @@ env:
   dr_profile: paper
   backend: newton
   device: cpu
+  workers: 0               # simulator processes, 0 = one per core (docs/decisions.md, sharded environments)
 schedule:
   mode: prpd
   ladder: [70, 50]

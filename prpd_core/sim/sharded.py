@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import itertools
 import multiprocessing as mp
+import os
 import signal
 from multiprocessing.connection import Connection, wait
 from typing import Any
@@ -63,9 +64,12 @@ def _view(raw: Any, code: str, columns: int) -> np.ndarray:
     return arr if columns == 1 else arr.reshape(-1, columns)
 
 
-def _worker_main(index: int, config: EnvConfig, rows: slice, raw: dict[str, Any], conn: Connection) -> None:
+def _worker_main(index: int, config: EnvConfig, rows: slice, raw: dict[str, Any], conn: Connection,
+                 core: int | None) -> None:
     """One worker: build its env, then serve commands until ``close`` or the parent goes away."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle; it closes us
+    if core is not None:
+        os.sched_setaffinity(0, {core})  # one core each: no migrations between the simulators
     torch.set_num_threads(1)
     import warp as wp
 
@@ -136,10 +140,12 @@ class ShardedVecEnv:
         self._conns: list[Connection] = []
         self._procs: list[mp.process.BaseProcess] = []
         self._closed = False
+        cores = sorted(os.sched_getaffinity(0))
+        pin = len(cores) >= workers  # with fewer cores than workers, the OS shares them out
         for k, (rows, n, seed) in enumerate(zip(self._rows, sizes, self.seeds, strict=True)):
             parent, child = ctx.Pipe()
             shard = EnvConfig(**{**config.__dict__, "num_envs": n, "seed": seed})
-            proc = ctx.Process(target=_worker_main, args=(k, shard, rows, raw, child),
+            proc = ctx.Process(target=_worker_main, args=(k, shard, rows, raw, child, cores[k] if pin else None),
                                name=f"prpd-env-worker-{k}", daemon=True)
             proc.start()
             child.close()

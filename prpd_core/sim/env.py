@@ -78,6 +78,17 @@ def check_device(device: str) -> str:
     return device
 
 
+def checked_actions(actions: torch.Tensor | np.ndarray, num_envs: int) -> np.ndarray:
+    """``actions`` as a float64 (num_envs, 4) array, or a one-line error naming the bad shape or environment."""
+    a = np.asarray(actions.detach().cpu() if isinstance(actions, torch.Tensor) else actions, dtype=np.float64)
+    if a.shape != (num_envs, NUM_ACTIONS):
+        raise PrpdError(f"actions must have shape ({num_envs}, {NUM_ACTIONS}), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        bad = int(np.argwhere(~np.isfinite(a))[0, 0])
+        raise PrpdError(f"non-finite action for environment {bad}: {a[bad].tolist()}")
+    return a
+
+
 def make_backend(name: str, device: str, resolution_mm: float, bucket: BucketGeometry):
     """The physics backend called ``name`` with its settings for Δ and the fork ``bucket``."""
     if name == "newton":
@@ -130,12 +141,7 @@ class ExcavationVecEnv:
 
     def step(self, actions: torch.Tensor | np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, dict]:
         """Apply (N, 4) actions for one agent step; returns ``(obs, rewards, dones, extras)``."""
-        a = np.asarray(actions.detach().cpu() if isinstance(actions, torch.Tensor) else actions, dtype=np.float64)
-        if a.shape != (self.num_envs, NUM_ACTIONS):
-            raise PrpdError(f"actions must have shape ({self.num_envs}, {NUM_ACTIONS}), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            bad = int(np.argwhere(~np.isfinite(a))[0, 0])
-            raise PrpdError(f"non-finite action for environment {bad}: {a[bad].tolist()}")
+        a = checked_actions(actions, self.num_envs)
         delta = np.clip(a, -1.0, 1.0) * ACTION_MAX
         self.bucket_target = WORKSPACE.clamp((self.bucket_target + delta).astype(np.float32))
         self.backend.step(self.bucket_target, AGENT_DT)

@@ -26,7 +26,7 @@ import torch
 from prpd_core.contract import NUM_ACTIONS, NUM_OBS
 from prpd_core.errors import PrpdError
 from prpd_core.machine import machine_cores
-from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
+from prpd_core.sim.env import EnvConfig, ExcavationVecEnv, checked_actions
 from prpd_core.values import is_count, split_evenly
 
 _BUFFERS = {  # name -> (ctypes code, columns); one row per environment
@@ -168,13 +168,7 @@ class ShardedVecEnv:
 
     def step(self, actions: torch.Tensor | np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, dict]:
         """Apply (N, 4) actions in every worker at once; returns ``(obs, rewards, dones, extras)``."""
-        a = np.asarray(actions.detach().cpu() if isinstance(actions, torch.Tensor) else actions, dtype=np.float64)
-        if a.shape != (self.num_envs, NUM_ACTIONS):
-            raise PrpdError(f"actions must have shape ({self.num_envs}, {NUM_ACTIONS}), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            bad = int(np.argwhere(~np.isfinite(a))[0, 0])
-            raise PrpdError(f"non-finite action for environment {bad}: {a[bad].tolist()}")
-        self._buf["actions"][:] = a
+        self._buf["actions"][:] = checked_actions(actions, self.num_envs)
         replies = self._broadcast("step")
         done = replies[0]["done"]
         if any(r["done"] != done for r in replies):

@@ -64,8 +64,7 @@ def _view(raw: Any, code: str, columns: int) -> np.ndarray:
     return arr if columns == 1 else arr.reshape(-1, columns)
 
 
-def _worker_main(index: int, config: EnvConfig, rows: slice, raw: dict[str, Any], conn: Connection,
-                 core: int | None) -> None:
+def _worker_main(config: EnvConfig, rows: slice, raw: dict[str, Any], conn: Connection, core: int | None) -> None:
     """One worker: build its env, then serve commands until ``close`` or the parent goes away."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle; it closes us
     if core is not None:
@@ -131,8 +130,8 @@ class ShardedVecEnv:
         self.resolution_mm = float(config.resolution_mm)
         self.device = torch.device(config.device)
         self.seeds = worker_seeds(config.seed, workers)
-        sizes = split_evenly(config.num_envs, workers)
-        bounds = np.concatenate([[0], np.cumsum(sizes)])
+        self.envs_per_worker = split_evenly(config.num_envs, workers)
+        bounds = np.concatenate([[0], np.cumsum(self.envs_per_worker)])
         self._rows = [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
         ctx = mp.get_context("spawn")  # Warp and torch are not fork-safe
         raw = {name: ctx.RawArray(code, self.num_envs * cols) for name, (code, cols) in _BUFFERS.items()}
@@ -142,10 +141,10 @@ class ShardedVecEnv:
         self._closed = False
         cores = sorted(os.sched_getaffinity(0))
         pin = len(cores) >= workers  # with fewer cores than workers, the OS shares them out
-        for k, (rows, n, seed) in enumerate(zip(self._rows, sizes, self.seeds, strict=True)):
+        for k, (rows, n, seed) in enumerate(zip(self._rows, self.envs_per_worker, self.seeds, strict=True)):
             parent, child = ctx.Pipe()
             shard = EnvConfig(**{**config.__dict__, "num_envs": n, "seed": seed})
-            proc = ctx.Process(target=_worker_main, args=(k, shard, rows, raw, child, cores[k] if pin else None),
+            proc = ctx.Process(target=_worker_main, args=(shard, rows, raw, child, cores[k] if pin else None),
                                name=f"prpd-env-worker-{k}", daemon=True)
             proc.start()
             child.close()
@@ -217,7 +216,7 @@ class ShardedVecEnv:
         for key in ("particles_per_env", "rock_cubes_per_env"):
             out[key] = [v for p in parts for v in p[key]]
         out.update(num_envs=self.num_envs, seed=self.config.seed, workers=self.workers, worker_seeds=self.seeds,
-                   envs_per_worker=[r.stop - r.start for r in self._rows])
+                   envs_per_worker=self.envs_per_worker)
         return out
 
     # ------------------------------------------------------------------ plumbing
@@ -263,7 +262,7 @@ class ShardedVecEnv:
 
     def _merge_episode(self, parts: list[dict]) -> dict:
         """One episode summary over all workers (means weighted by each worker's environments)."""
-        sizes = [r.stop - r.start for r in self._rows]
-        return {"success": float(np.average([p["success"] for p in parts], weights=sizes)),
-                "final_rock_height": float(np.average([p["final_rock_height"] for p in parts], weights=sizes)),
+        weights = self.envs_per_worker
+        return {"success": float(np.average([p["success"] for p in parts], weights=weights)),
+                "final_rock_height": float(np.average([p["final_rock_height"] for p in parts], weights=weights)),
                 "rock_lost": int(sum(p["rock_lost"] for p in parts))}

@@ -516,7 +516,7 @@ class NewtonBackend:
         """
         dt = duration / self.settings.substeps
         increment = (np.asarray(bucket_target, dtype=np.float32) - self.bucket_pose) / self.settings.substeps
-        with wp.ScopedDevice(self.device), _sleepers_skipped():
+        with wp.ScopedDevice(self.device):
             self._increment.assign(increment)
             if self.settings.capture:
                 self._replay_substeps(dt)
@@ -562,30 +562,31 @@ class NewtonBackend:
         sleep and wake the soil."""
         cfg, model, contacts = self.settings, self.model, self.contacts
         lim = ROCK_SPEED_LIMIT
-        for _ in range(cfg.substeps):
-            self._drive(self._increment, dt)
-            self.pipeline.collide(self.state_0, contacts)
-            wp.launch(_note_contact_peaks, dim=1,
-                      inputs=[contacts.soft_contact_count, contacts.rigid_contact_count, self._contact_peak])
-            self.solver.step(self.state_0, self.state_1, self.control, contacts, dt, observables=self.observables)
-            self.state_0, self.state_1 = self.state_1, self.state_0
-            wp.launch(_limit_rock_speed, dim=self.num_envs,
-                      inputs=[self._rock_body_wp, self.state_0.body_qd, lim.rise, lim.horizontal, lim.spin])
-            self._load.zero_()
-            wp.launch(_bucket_load, dim=contacts.rigid_contact_max,
-                      inputs=[contacts.rigid_contact_count, contacts.rigid_contact_shape0,
-                              contacts.rigid_contact_shape1, self.observables.contact_f, model.shape_body,
-                              self._body_env, self._body_is_bucket, self._load])
-            if model.particle_count and cfg.sleep_steps > 0:
-                self._awake.zero_()
-                wp.launch(_wake_rock_contacts, dim=contacts.soft_contact_max,
-                          inputs=[contacts.soft_contact_count, contacts.soft_contact_particle,
-                                  contacts.soft_contact_shape, model.shape_body, self.state_0.body_qd,
-                                  self._body_env, self._load, self._awake, cfg.sleep_speed,
-                                  cfg.free_wake_speed, DRIVEN_LOAD])
-                wp.launch(_sleep_particles, dim=model.particle_count,
-                          inputs=[self.state_0.particle_qd, self._awake_inv_mass, model.particle_inv_mass,
-                                  self._calm, self._awake, cfg.sleep_speed, cfg.sleep_steps])
+        with _sleepers_skipped():  # Newton launches its particle kernel from here (recorded or not)
+            for _ in range(cfg.substeps):
+                self._drive(self._increment, dt)
+                self.pipeline.collide(self.state_0, contacts)
+                wp.launch(_note_contact_peaks, dim=1,
+                          inputs=[contacts.soft_contact_count, contacts.rigid_contact_count, self._contact_peak])
+                self.solver.step(self.state_0, self.state_1, self.control, contacts, dt, observables=self.observables)
+                self.state_0, self.state_1 = self.state_1, self.state_0
+                wp.launch(_limit_rock_speed, dim=self.num_envs,
+                          inputs=[self._rock_body_wp, self.state_0.body_qd, lim.rise, lim.horizontal, lim.spin])
+                self._load.zero_()
+                wp.launch(_bucket_load, dim=contacts.rigid_contact_max,
+                          inputs=[contacts.rigid_contact_count, contacts.rigid_contact_shape0,
+                                  contacts.rigid_contact_shape1, self.observables.contact_f, model.shape_body,
+                                  self._body_env, self._body_is_bucket, self._load])
+                if model.particle_count and cfg.sleep_steps > 0:
+                    self._awake.zero_()
+                    wp.launch(_wake_rock_contacts, dim=contacts.soft_contact_max,
+                              inputs=[contacts.soft_contact_count, contacts.soft_contact_particle,
+                                      contacts.soft_contact_shape, model.shape_body, self.state_0.body_qd,
+                                      self._body_env, self._load, self._awake, cfg.sleep_speed,
+                                      cfg.free_wake_speed, DRIVEN_LOAD])
+                    wp.launch(_sleep_particles, dim=model.particle_count,
+                              inputs=[self.state_0.particle_qd, self._awake_inv_mass, model.particle_inv_mass,
+                                      self._calm, self._awake, cfg.sleep_speed, cfg.sleep_steps])
 
     def bucket_load(self) -> np.ndarray:
         """The rock's contact force on each bucket in the last substep (N, 3) [N], world axes."""

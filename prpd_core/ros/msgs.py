@@ -11,10 +11,12 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory
 
 from prpd_core.camera_model import Intrinsics
 from prpd_core.errors import PrpdError
 from prpd_core.ros import geometry as g
+from prpd_core.ros.joint_trajectory import Point
 
 
 def stamp_to_sec(stamp: Time) -> float:
@@ -131,3 +133,17 @@ def camera_info_msg(K: Intrinsics, stamp: Time, frame_id: str = "camera_color_op
 
 def intrinsics_from_msg(msg: CameraInfo) -> Intrinsics:
     return Intrinsics.from_k(list(msg.k), msg.width, msg.height)
+
+
+def trajectory_points(msg: JointTrajectory) -> list[Point]:
+    """The points of a JointTrajectory as the controller's checks read them."""
+    return [
+        Point(
+            list(p.positions),
+            list(p.velocities),
+            list(p.accelerations),
+            list(p.effort),
+            p.time_from_start.sec + p.time_from_start.nanosec * 1e-9,
+        )
+        for p in msg.points
+    ]

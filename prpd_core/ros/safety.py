@@ -1,8 +1,10 @@
 """The policy node's safety filter, without ROS: inputs in, a bucket target (or a hold) out.
 
 Rules (docs/ros.md "Safety"):
-- an input is accepted only when it is finite, in frame ``tray`` and inside plausible bounds (rock in the
-  tray, bucket near the workspace); rejected inputs are never used and age like missing ones;
+- an input is accepted only when it is finite, in frame ``tray``, inside plausible bounds (rock in the
+  tray, bucket near the workspace) and stamped no later than ``future_tolerance`` after the node's clock
+  (a future stamp would never go stale); rejected inputs are never used and age like missing ones, and
+  every reject is counted by cause;
 - when any of the three inputs is missing or older than ``input_timeout`` the filter holds: it repeats
   the last target (a zero step) and says why;
 - a non-finite action is a hold; actions are clipped to [-1, 1], scaled by ACTION_MAX, added to the
@@ -17,6 +19,7 @@ Rules (docs/ros.md "Safety"):
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,6 +38,8 @@ class SafetyConfig:
     action_max: np.ndarray = field(default_factory=lambda: ACTION_MAX.astype(np.float64))
     input_timeout: float = 0.5
     """Seconds after which an input counts as stale (node clock; sim time under use_sim_time)."""
+    future_tolerance: float = 0.05
+    """A stamp more than this [s] after the node's clock is refused: it would never go stale."""
     rock_limit: float = 0.5
     """|rock_x|, |rock_y| above this [m] is outside the tray: the camera saw something else."""
     bucket_margin: float = 0.10
@@ -68,42 +73,52 @@ class SafetyFilter:
         self.target: np.ndarray | None = None
         self.enabled = False
         self.estop = False
-        self.rejected = 0
+        self.rejected: Counter[str] = Counter()
+        """Rejected inputs by cause: frame, not_finite, bounds, future."""
 
     # --- inputs --------------------------------------------------------------------------------
-    def set_rock(self, stamp: float, frame_id: str, x: float, y: float, pitch: float) -> str | None:
+    def set_rock(self, stamp: float, frame_id: str, x: float, y: float, pitch: float, *, now: float) -> str | None:
+        """Offer a rock pose stamped ``stamp`` at node time ``now``; the reason when it is refused, else None."""
         v = np.array([x, y, pitch], dtype=np.float64)
-        if frame_id != self.cfg.frame_id:
-            return self._reject(f"rock pose in frame '{frame_id}', expected '{self.cfg.frame_id}'")
-        if not np.all(np.isfinite(v)) or not math.isfinite(stamp):
-            return self._reject("rock pose not finite")
-        if abs(x) > self.cfg.rock_limit or abs(y) > self.cfg.rock_limit:
-            return self._reject(f"rock at ({x:.3f}, {y:.3f}) m is outside the tray")
-        return self._store(ROCK, stamp, v)
+        why = self._check(ROCK, stamp, frame_id, v, now)
+        if why is None and (abs(x) > self.cfg.rock_limit or abs(y) > self.cfg.rock_limit):
+            why = self._reject("bounds", f"rock at ({x:.3f}, {y:.3f}) m is outside the tray")
+        return why if why is not None else self._store(ROCK, stamp, v)
 
     def set_flag(self, stamp: float, value: bool) -> str | None:
+        """Offer the rock-in-bucket flag (a Bool has no header: ``stamp`` is its receive time)."""
         if not math.isfinite(stamp):
-            return self._reject("flag stamp not finite")
+            return self._reject("not_finite", "flag stamp not finite")
         return self._store(FLAG, stamp, np.array([1.0 if value else 0.0]))
 
-    def set_bucket(self, stamp: float, frame_id: str, pose: np.ndarray) -> str | None:
+    def set_bucket(self, stamp: float, frame_id: str, pose: np.ndarray, *, now: float) -> str | None:
+        """Offer a measured bucket pose stamped ``stamp`` at node time ``now``; the reason when refused."""
         v = np.asarray(pose, dtype=np.float64).reshape(4)
-        if frame_id != self.cfg.frame_id:
-            return self._reject(f"bucket pose in frame '{frame_id}', expected '{self.cfg.frame_id}'")
-        if not np.all(np.isfinite(v)) or not math.isfinite(stamp):
-            return self._reject("bucket pose not finite")
+        why = self._check(BUCKET, stamp, frame_id, v, now)
         m = self.cfg.bucket_margin
-        if np.any(v < self._low - m) or np.any(v > self._high + m):
-            return self._reject(f"bucket pose {np.round(v, 3).tolist()} far outside the workspace")
-        return self._store(BUCKET, stamp, v)
+        if why is None and (np.any(v < self._low - m) or np.any(v > self._high + m)):
+            why = self._reject("bounds", f"bucket pose {np.round(v, 3).tolist()} far outside the workspace")
+        return why if why is not None else self._store(BUCKET, stamp, v)
+
+    def _check(self, key: str, stamp: float, frame_id: str, v: np.ndarray, now: float) -> str | None:
+        if frame_id != self.cfg.frame_id:
+            return self._reject("frame", f"{key} pose in frame '{frame_id}', expected '{self.cfg.frame_id}'")
+        if not np.all(np.isfinite(v)) or not math.isfinite(stamp):
+            return self._reject("not_finite", f"{key} pose not finite")
+        ahead = stamp - now
+        if ahead > self.cfg.future_tolerance:
+            return self._reject(
+                "future", f"{key} pose stamped {ahead:.3f} s in the future (> {self.cfg.future_tolerance} s)"
+            )
+        return None
 
     def _store(self, key: str, stamp: float, v: np.ndarray) -> None:
         self.values[key] = v
         self.stamps[key] = stamp
         return None
 
-    def _reject(self, why: str) -> str:
-        self.rejected += 1
+    def _reject(self, cause: str, why: str) -> str:
+        self.rejected[cause] += 1
         return why
 
     # --- state ---------------------------------------------------------------------------------

@@ -8,6 +8,11 @@ EVENT_QOS = QoSProfile(
     depth=50, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
 """/prpd/episode: reliable and latched (the last 50 events reach a late subscriber)."""
+LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""/io_and_status_controller/robot_program_running as ur_robot_driver publishes it: on change, latched."""
+CAMERA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+"""realsense2_camera's image and camera_info QoS (``color_qos`` / ``depth_qos`` default SYSTEM_DEFAULT: reliable
+under Fast DDS); best-effort subscribers match it too."""
 
 TOPICS: dict[str, str] = {
     "clock": "/clock",
@@ -24,6 +29,8 @@ TOPICS: dict[str, str] = {
     "color_info": "/camera/camera/color/camera_info",
     "depth_image": "/camera/camera/aligned_depth_to_color/image_raw",
     "wrench": "/robotiq_force_torque_sensor_broadcaster/wrench",
+    "speed_scaling": "/speed_scaling_state_broadcaster/speed_scaling",
+    "program_running": "/io_and_status_controller/robot_program_running",
     "reset": "/prpd/reset",
     "enable": "/prpd/enable",
 }
@@ -47,5 +54,7 @@ RIG_TOPICS: dict[str, str] = {
     "/camera/camera/color/camera_info": "sensor_msgs/msg/CameraInfo",
     "/camera/camera/color/image_raw": "sensor_msgs/msg/Image",
     "/camera/camera/aligned_depth_to_color/image_raw": "sensor_msgs/msg/Image",
+    "/speed_scaling_state_broadcaster/speed_scaling": "std_msgs/msg/Float64",
+    "/io_and_status_controller/robot_program_running": "std_msgs/msg/Bool",
 }
 """Also recorded in hardware-chain and rig trials."""

@@ -27,7 +27,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import Bool, String
+from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectory
 
@@ -35,12 +35,13 @@ from prpd_core.contract import AGENT_DT, EPISODE_STEPS
 from prpd_core.errors import PrpdError
 from prpd_core.ros import launcher, policies
 from prpd_core.ros.bag_recorder import BagRecorder
-from prpd_core.ros.topics import CONTRACT_TOPICS, EVENT_QOS, RIG_TOPICS, TOPICS
+from prpd_core.ros.topics import CONTRACT_TOPICS, EVENT_QOS, LATCHED_QOS, RIG_TOPICS, TOPICS
 
 MSG_CLASSES = {
     "rosgraph_msgs/msg/Clock": Clock,
     "geometry_msgs/msg/PoseStamped": PoseStamped,
     "std_msgs/msg/Bool": Bool,
+    "std_msgs/msg/Float64": Float64,
     "std_msgs/msg/String": String,
     "sensor_msgs/msg/JointState": JointState,
     "trajectory_msgs/msg/JointTrajectory": JointTrajectory,
@@ -87,9 +88,13 @@ class RunnerNode(Node):
         self.recorder: BagRecorder | None = None
         self.rec_lock = threading.Lock()
         self.latest: dict[str, object] = {}
+        self.latched: dict[str, tuple[str, bytes]] = {}
+        """The last message of each latched topic: every new bag starts with it, as a rosbag2 recording would."""
         reliable = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
         for topic, msgtype in topics.items():
             qos = qos_profile_sensor_data if topic in RIG_TOPICS and "camera" in topic else reliable
+            if topic == TOPICS["program_running"]:
+                qos = LATCHED_QOS
             self.create_subscription(MSG_CLASSES[msgtype], topic, self._raw_cb(topic, msgtype), qos, raw=True)
         self.create_subscription(String, TOPICS["episode"], self.on_event, EVENT_QOS)
         self.create_subscription(PoseStamped, TOPICS["bucket_pose"], self._keep("bucket_pose"), reliable)
@@ -99,6 +104,8 @@ class RunnerNode(Node):
     def _raw_cb(self, topic: str, msgtype: str):
         def cb(data: bytes) -> None:
             with self.rec_lock:
+                if topic == TOPICS["program_running"]:
+                    self.latched[topic] = (msgtype, data)
                 rec = self.recorder
                 if rec is not None:
                     rec.write(topic, msgtype, data)
@@ -123,6 +130,9 @@ class RunnerNode(Node):
     def set_recorder(self, rec: BagRecorder | None) -> None:
         with self.rec_lock:
             self.recorder = rec
+            if rec is not None:
+                for topic, (msgtype, data) in self.latched.items():
+                    rec.write(topic, msgtype, data)
 
     def wait_event(self, pred: Callable[[dict], bool], timeout: float, alive: Callable[[], None]) -> dict:
         """The first event (from now on or already received) matching ``pred``; ``alive()`` raises

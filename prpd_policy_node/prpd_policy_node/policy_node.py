@@ -5,7 +5,16 @@ safety filter (prpd_core.ros.safety) clamps, limits, rejects and holds. /prpd/en
 arms it (inputs are cleared; the target starts at the next bucket pose), /prpd/estop (Bool) stops it.
 ``trigger``: ``timer`` acts every ``agent_dt`` on the node clock (the rig; sim time under use_sim_time),
 ``on_input`` acts once per new observation (rock and bucket poses with one new stamp plus a flag
-received since the last step: the sim's lockstep mode). /prpd/policy_status reports holds and state.
+received since the last step: the sim's lockstep mode). /prpd/policy_status reports holds, rejected
+inputs by cause, and state.
+
+Speed scaling: the UR driver publishes the teach-pendant slider on ``speed_scaling_topic`` (Float64, percent),
+and its scaled_joint_trajectory_controller then runs each trajectory slower by that factor. In ``timer``
+mode the node stretches its own step the same way: at a scaling s it acts on average once every
+``agent_dt / s`` (every timer tick accumulates s; it acts when a whole step has accumulated), so each
+move finishes before the next target; at 0 % (a paused program) it holds. ``require_speed_scaling``
+(the rig) holds until the first scaling message has arrived, ``require_program_running`` (the rig) while
+the driver's latched /io_and_status_controller/robot_program_running is not true.
 """
 
 from __future__ import annotations
@@ -18,8 +27,8 @@ import time
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from std_msgs.msg import Bool, String
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import SetBool
 
 from prpd_core.contract import ACTION_MAX, AGENT_DT
@@ -27,7 +36,7 @@ from prpd_core.errors import PrpdError
 from prpd_core.ros import msgs, policies
 from prpd_core.ros.node_utils import declare, run
 from prpd_core.ros.safety import BUCKET, SafetyConfig, SafetyFilter
-from prpd_core.ros.topics import TOPICS
+from prpd_core.ros.topics import LATCHED_QOS, TOPICS
 
 
 class PolicyNode(Node):
@@ -43,6 +52,17 @@ class PolicyNode(Node):
                 "trigger": ("timer", "timer (every agent_dt) or on_input (once per new observation)"),
                 "agent_dt": (AGENT_DT, "agent step [s] on the node clock"),
                 "input_timeout": (0.5, "inputs older than this [s] make the node hold"),
+                "future_tolerance": (
+                    0.05,
+                    "poses stamped more than this [s] after the node clock are refused (in on_input mode, "
+                    "plus agent_dt: the clock message of a step may arrive after its observation)",
+                ),
+                "speed_scaling_topic": (TOPICS["speed_scaling"], "the UR driver's speed scaling [%]"),
+                "require_speed_scaling": (False, "hold until a speed scaling message has arrived (the rig)"),
+                "require_program_running": (
+                    False,
+                    "hold unless the UR driver's latched robot_program_running says true (the rig)",
+                ),
                 "action_max": ([float(v) for v in ACTION_MAX], "per-step maxima [m, m, m, rad]"),
                 "rock_limit": (0.5, "|rock x|, |rock y| above this [m] are rejected as outside the tray"),
                 "enabled": (False, "start enabled (otherwise wait for /prpd/enable)"),
@@ -66,6 +86,7 @@ class PolicyNode(Node):
             SafetyConfig(
                 action_max=amax,
                 input_timeout=float(p["input_timeout"]),
+                future_tolerance=float(p["future_tolerance"]) + (AGENT_DT if p["trigger"] == "on_input" else 0.0),
                 rock_limit=float(p["rock_limit"]),
                 integrate_from=p["integrate_from"],
             )
@@ -76,6 +97,11 @@ class PolicyNode(Node):
         self.last_acted = -math.inf
         self.last_reason = ""
         self.steps = 0
+        self.program_running: bool | None = None
+        self.speed_scaling: float | None = None
+        """The UR speed scaling as a fraction (None: no message yet)."""
+        self.step_progress = 1.0
+        """Timer mode: the fraction of an agent step the scaled controller has executed since the last act."""
         self.latency_ms: list[float] = []  # input callback entry -> target published (on_input)
         self.t_input = time.perf_counter()
 
@@ -86,6 +112,9 @@ class PolicyNode(Node):
         self.create_subscription(Bool, TOPICS["rock_in_bucket"], self.on_flag, reliable)
         self.create_subscription(PoseStamped, TOPICS["bucket_pose"], self.on_bucket, reliable)
         self.create_subscription(Bool, TOPICS["estop"], self.on_estop, reliable)
+        # Best effort matches the broadcaster whatever its reliability: a periodic state, a lost one is replaced.
+        self.create_subscription(Float64, p["speed_scaling_topic"], self.on_speed_scaling, qos_profile_sensor_data)
+        self.create_subscription(Bool, TOPICS["program_running"], self.on_program_running, LATCHED_QOS)
         self.create_service(SetBool, TOPICS["enable"], self.on_enable)
         if not self.on_input:
             self.create_timer(float(p["agent_dt"]), self.act)
@@ -106,7 +135,9 @@ class PolicyNode(Node):
         self.t_input = time.perf_counter()
         x, y, _, pitch = msgs.msg_pose4(msg)
         self.report_reject(
-            self.safety.set_rock(msgs.stamp_to_sec(msg.header.stamp), msg.header.frame_id, x, y, pitch)
+            self.safety.set_rock(
+                msgs.stamp_to_sec(msg.header.stamp), msg.header.frame_id, x, y, pitch, now=self.now()
+            )
         )
         self.maybe_act()
 
@@ -123,7 +154,7 @@ class PolicyNode(Node):
     def on_bucket(self, msg: PoseStamped) -> None:
         self.t_input = time.perf_counter()
         why = self.safety.set_bucket(
-            msgs.stamp_to_sec(msg.header.stamp), msg.header.frame_id, msgs.msg_pose4(msg)
+            msgs.stamp_to_sec(msg.header.stamp), msg.header.frame_id, msgs.msg_pose4(msg), now=self.now()
         )
         self.report_reject(why)
         if why is None and self.armed and not self.safety.enabled:
@@ -132,6 +163,16 @@ class PolicyNode(Node):
             if not ok:
                 self.armed = False
         self.maybe_act()
+
+    def on_speed_scaling(self, msg: Float64) -> None:
+        value = float(msg.data)
+        if not math.isfinite(value):
+            self.status("rejected", "speed scaling not finite")
+            return
+        self.speed_scaling = min(max(value / 100.0, 0.0), 1.0)
+
+    def on_program_running(self, msg: Bool) -> None:
+        self.program_running = bool(msg.data)
 
     def on_estop(self, msg: Bool) -> None:
         with self.step_lock:
@@ -163,6 +204,7 @@ class PolicyNode(Node):
         self.flag_fresh = False
         self.last_acted = -math.inf
         self.policy.reset()
+        self.step_progress = 1.0
         self.armed = True
         response.success, response.message = True, "armed: starts at the next bucket pose"
         self.status("armed", response.message)
@@ -182,7 +224,29 @@ class PolicyNode(Node):
         ):
             self.act()
 
+    def scaled_step_due(self) -> bool:
+        """Timer mode under speed scaling: whether the controller has finished the last step (see the module
+        docstring); holds (with a status) at 0 % or while a required scaling has not arrived."""
+        if self.speed_scaling is None:
+            if self.p["require_speed_scaling"]:
+                self.status("hold", f"holding: no speed scaling on {self.p['speed_scaling_topic']} yet")
+                return False
+            return True
+        if self.speed_scaling <= 0.0:
+            self.status("hold", "holding: speed scaling is 0 % (program paused)")
+            return False
+        self.step_progress += self.speed_scaling
+        if self.step_progress < 1.0 - 1e-9:
+            return False
+        self.step_progress = 0.0
+        return True
+
     def act(self) -> None:
+        if self.p["require_program_running"] and self.safety.enabled and not self.program_running:
+            self.status("hold", "holding: the robot program is not running (ur_robot_driver)")
+            return
+        if not self.on_input and self.safety.enabled and not self.scaled_step_due():
+            return
         now = self.now()
         if self.on_input:  # lockstep: the observation's own time is "now"
             now = max(now, self.safety.stamps.get(BUCKET, now))
@@ -222,7 +286,11 @@ class PolicyNode(Node):
             self.get_logger().info(f"{state}: {reason}")
         self.last_reason = reason
         self.pub_status.publish(
-            String(data=json.dumps({"state": state, "reason": reason, "steps": self.steps}))
+            String(
+                data=json.dumps(
+                    {"state": state, "reason": reason, "steps": self.steps, "rejected": dict(self.safety.rejected)}
+                )
+            )
         )
 
 

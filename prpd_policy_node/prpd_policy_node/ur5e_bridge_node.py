@@ -1,7 +1,10 @@
 """ur5e_bridge: /prpd/bucket_target -> UR5e analytic IK (solution nearest the current joints, within the
 joint limits) -> /scaled_joint_trajectory_controller/joint_trajectory (one point, reached in
-``move_time`` s). Targets are refused (and reported) when unreachable, non-finite, in another frame, or
-when no /joint_states has arrived, or when a joint would move more than ``max_joint_step`` rad."""
+``move_time`` s, header stamp 0: the controller starts it on receipt). A move that would take a joint
+above ``max_joint_speed`` (default the UR5e's pi rad/s) is slowed until none does; targets are refused
+(and reported) when that needs more than ``max_move_time``, when unreachable, non-finite, in another
+frame, when no /joint_states has arrived, or when a joint would move more than ``max_joint_step`` rad.
+The scaled controller applies the teach-pendant speed scaling itself (prpd_core.ros.joint_trajectory)."""
 
 from __future__ import annotations
 
@@ -14,7 +17,9 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from prpd_core.contract import AGENT_DT
+from prpd_core.errors import PrpdError
 from prpd_core.ros import msgs
+from prpd_core.ros.joint_trajectory import UR5E_MAX_JOINT_SPEED, plan_move
 from prpd_core.ros.kinematics import DEFAULT_TOOL_OFFSET, DEFAULT_TRAY_IN_BASE, JOINT_NAMES, BucketKinematics
 from prpd_core.ros.node_utils import declare, run
 from prpd_core.ros.topics import TOPICS
@@ -30,12 +35,20 @@ class Ur5eBridge(Node):
                 "tool_offset": (list(DEFAULT_TOOL_OFFSET), "bucket frame in tool0 [x y z qx qy qz qw]"),
                 "move_time": (AGENT_DT, "time_from_start of the single trajectory point [s]"),
                 "max_joint_step": (0.5, "refuse a target needing a larger joint move than this [rad]"),
+                "max_joint_speed": (list(UR5E_MAX_JOINT_SPEED), "per-joint speed limits [rad/s] (UR5e: pi)"),
+                "max_move_time": (0.5, "refuse a target that the speed limits would slow beyond this [s]"),
             },
         )
+        vmax = np.asarray(p["max_joint_speed"], dtype=np.float64)
+        if vmax.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(vmax)) or np.any(vmax <= 0):
+            raise PrpdError(f"max_joint_speed must be {len(JOINT_NAMES)} positive numbers, got {p['max_joint_speed']}")
+        if not float(p["move_time"]) > 0 or float(p["max_move_time"]) < float(p["move_time"]):
+            raise PrpdError(f"need 0 < move_time <= max_move_time, got {p['move_time']} and {p['max_move_time']}")
         self.p = p
         self.kin = BucketKinematics(p["tray_in_base"], p["tool_offset"])
         self.q: np.ndarray | None = None
         self.refused = 0
+        self.stretched = 0
         reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(JointTrajectory, TOPICS["joint_trajectory"], reliable)
         self.create_subscription(JointState, TOPICS["joint_states"], self.on_joints, reliable)
@@ -64,14 +77,24 @@ class Ur5eBridge(Node):
         step = float(np.max(np.abs(q - self.q)))
         if step > self.p["max_joint_step"]:
             return self.refuse(f"needs a joint move of {step:.2f} rad > max_joint_step")
-        traj = JointTrajectory()
-        traj.header.stamp = msg.header.stamp
+        move = plan_move(
+            self.q, q, float(self.p["move_time"]), self.p["max_joint_speed"], float(self.p["max_move_time"])
+        )
+        if isinstance(move, str):
+            return self.refuse(move)
+        if move.stretched:
+            self.stretched += 1
+            self.get_logger().info(
+                f"move slowed to {move.time:.3f} s by the joint speed limits ({self.stretched} so far)",
+                throttle_duration_sec=1.0,
+            )
+        traj = JointTrajectory()  # header.stamp stays 0: the controller starts the move when it receives it
         traj.joint_names = list(JOINT_NAMES)
-        sec = float(self.p["move_time"])
+        nanosec = round(move.time * 1e9)
         traj.points = [
             JointTrajectoryPoint(
-                positions=[float(v) for v in q],
-                time_from_start=Duration(sec=int(sec), nanosec=int((sec % 1) * 1e9)),
+                positions=[float(v) for v in move.positions],
+                time_from_start=Duration(sec=nanosec // 1_000_000_000, nanosec=nanosec % 1_000_000_000),
             )
         ]
         self.pub.publish(traj)

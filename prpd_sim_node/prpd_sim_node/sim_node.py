@@ -10,6 +10,14 @@ waits), ``realtime`` steps on a wall timer at ``agent_dt`` towards the latest co
 is set) and the RealSense colour + aligned depth + camera_info (prpd_core.ros.camera_emulation), so the
 rig's bridge, bucket-state, force and rock detectors run in the loop (``rock_source`` = ``direct`` publishes
 /prpd/rock_pose itself instead of the images).
+
+In hardware mode the node is as strict as the UR driver's scaled_joint_trajectory_controller
+(prpd_core.ros.joint_trajectory): it rejects what joint_trajectory_controller's validate_trajectory_msg
+rejects and any move above the UR5e's joint speed limits (the robot would stop), starts a trajectory at
+its header stamp (0: on receipt), follows its time_from_start, and advances trajectory time by
+``speed_scaling`` (percent, published as the driver's speed scaling broadcaster does). In lockstep mode
+each accepted trajectory advances one agent step (so speed scaling must be 100 there); in realtime mode
+every tick advances the active trajectory.
 """
 
 from __future__ import annotations
@@ -19,10 +27,10 @@ from dataclasses import asdict
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_msgs.msg import Bool, String
+from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
@@ -30,11 +38,12 @@ from prpd_core.contract import AGENT_DT
 from prpd_core.errors import PrpdError
 from prpd_core.ros import msgs
 from prpd_core.ros.camera_emulation import PRESETS, RENDERERS, CameraEmulator
+from prpd_core.ros.joint_trajectory import UR5E_MAX_JOINT_SPEED, ScaledTrajectory, validate
 from prpd_core.ros.kinematics import DEFAULT_TOOL_OFFSET, DEFAULT_TRAY_IN_BASE, JOINT_NAMES, BucketKinematics
 from prpd_core.ros.node_utils import declare, run
 from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY
 from prpd_core.ros.sim_session import SimSession, make_env
-from prpd_core.ros.topics import EVENT_QOS, TOPICS
+from prpd_core.ros.topics import CAMERA_QOS, EVENT_QOS, LATCHED_QOS, TOPICS
 from prpd_core.sim.scene import BucketGeometry
 
 GRAVITY = 9.81
@@ -72,7 +81,10 @@ class SimNode(Node):
                 "tool_offset": (list(DEFAULT_TOOL_OFFSET), "bucket frame in tool0 [x y z qx qy qz qw]"),
                 "rock_mass": (1.0, "hardware chain: rock mass [kg] behind the emulated wrench"),
                 "wrench_noise": (0.0, "hardware chain: std of the emulated force noise [N]"),
-                "wrench_frame": ("tool0", "hardware chain: frame_id of the emulated wrench"),
+                "wrench_frame": (
+                    "robotiq_ft_frame_id",
+                    "hardware chain: frame_id of the emulated wrench (the FT 300 driver's)",
+                ),
                 "rock_source": ("camera", "hardware chain: camera (emulated RealSense images) or direct"),
                 "camera_renderer": (
                     "scene",
@@ -84,6 +96,7 @@ class SimNode(Node):
                     "hardware chain: camera_color_optical_frame in tray [x y z qx qy qz qw]",
                 ),
                 "depth_noise_mm": (0.0, "hardware chain: std of the emulated depth noise [mm]"),
+                "speed_scaling": (100.0, "hardware chain: the teach pendant's speed slider [%] (lockstep: 100)"),
                 **BUCKET_PARAMS,
             },
         )
@@ -93,6 +106,10 @@ class SimNode(Node):
             raise PrpdError(f"chain '{p['chain']}' is not processed or hardware")
         if p["rock_source"] not in ("camera", "direct"):
             raise PrpdError(f"rock_source '{p['rock_source']}' is not camera or direct")
+        if not 0.0 <= float(p["speed_scaling"]) <= 100.0:
+            raise PrpdError(f"speed_scaling must be in [0, 100] %, got {p['speed_scaling']}")
+        if p["mode"] == "lockstep" and float(p["speed_scaling"]) != 100.0:
+            raise PrpdError("speed_scaling below 100 % needs mode realtime (lockstep steps once per command)")
         self.p = p
         self.hardware = p["chain"] == "hardware"
         self.camera = None
@@ -112,6 +129,8 @@ class SimNode(Node):
         self.kin = BucketKinematics(p["tray_in_base"], p["tool_offset"])
         self.rng = np.random.default_rng(int(p["seed"]) + 7)
         self.q = None
+        self.trajectory: ScaledTrajectory | None = None
+        self.rejected_trajectories = 0
         self.latest_target: np.ndarray | None = None
         self.stepped_since_republish = False
 
@@ -126,10 +145,13 @@ class SimNode(Node):
         if self.hardware:
             self.pub_joints = self.create_publisher(JointState, TOPICS["joint_states"], reliable)
             self.pub_wrench = self.create_publisher(WrenchStamped, TOPICS["wrench"], reliable)
+            self.pub_scaling = self.create_publisher(Float64, TOPICS["speed_scaling"], 10)
+            self.pub_program = self.create_publisher(Bool, TOPICS["program_running"], LATCHED_QOS)
+            self.pub_program.publish(Bool(data=True))
             if self.camera is not None:
-                self.pub_info = self.create_publisher(CameraInfo, TOPICS["color_info"], qos_profile_sensor_data)
-                self.pub_color = self.create_publisher(Image, TOPICS["color_image"], qos_profile_sensor_data)
-                self.pub_depth = self.create_publisher(Image, TOPICS["depth_image"], qos_profile_sensor_data)
+                self.pub_info = self.create_publisher(CameraInfo, TOPICS["color_info"], CAMERA_QOS)
+                self.pub_color = self.create_publisher(Image, TOPICS["color_image"], CAMERA_QOS)
+                self.pub_depth = self.create_publisher(Image, TOPICS["depth_image"], CAMERA_QOS)
             self.create_subscription(
                 JointTrajectory, TOPICS["joint_trajectory"], self.on_trajectory, reliable
             )
@@ -159,6 +181,7 @@ class SimNode(Node):
     def start_episode(self) -> dict:
         out = self.session.reset()
         self.latest_target = None
+        self.trajectory = None
         if self.hardware:
             self.q = self.kin.home(out.obs[4:8])
         for e in out.events:
@@ -200,15 +223,40 @@ class SimNode(Node):
         self.command(msgs.msg_pose4(msg))
 
     def on_trajectory(self, msg: JointTrajectory) -> None:
-        if not msg.points:
-            return
-        try:
+        """Accept or reject like the scaled controller (module docstring); lockstep: step once."""
+        now = self.session.sim_time
+        start = msgs.stamp_to_sec(msg.header.stamp)
+        points = msgs.trajectory_points(msg)
+        why = validate(msg.joint_names, points, start, now, JOINT_NAMES)
+        if why is None:
             idx = [list(msg.joint_names).index(n) for n in JOINT_NAMES]
-        except ValueError:
-            self.get_logger().warn(f"trajectory joints {list(msg.joint_names)} are not the UR5e's")
+            traj = ScaledTrajectory(
+                np.asarray(self.q, dtype=np.float64),
+                np.array([[p.positions[i] for i in idx] for p in points], dtype=np.float64),
+                np.array([p.tfs for p in points]),
+                start if start != 0.0 else now,
+            )
+            speed, vmax = traj.max_speed(), np.asarray(UR5E_MAX_JOINT_SPEED)
+            if not np.all(np.isfinite(traj.positions)):
+                why = "non-finite joint positions"
+            elif np.any(speed > vmax * (1.0 + 1e-6)):
+                j = int(np.argmax(speed / vmax))
+                why = (f"{JOINT_NAMES[j]} at {speed[j]:.2f} rad/s is above the UR5e's {vmax[j]:.2f} rad/s "
+                       "(the robot would stop)")
+        if why is not None:
+            self.rejected_trajectories += 1
+            self.get_logger().error(f"trajectory rejected ({self.rejected_trajectories} so far): {why}")
             return
-        q = np.array([msg.points[-1].positions[i] for i in idx])
-        self.command(self.kin.forward(q))
+        self.trajectory = traj
+        if self.p["mode"] == "lockstep":
+            self.command(self.follow_trajectory())
+
+    def follow_trajectory(self) -> np.ndarray:
+        """The bucket pose the active trajectory commands after one more agent step."""
+        q = self.trajectory.advance(
+            self.session.sim_time, float(self.p["agent_dt"]), float(self.p["speed_scaling"]) / 100.0
+        )
+        return self.kin.forward(q)
 
     def command(self, target: np.ndarray) -> None:
         if not np.all(np.isfinite(target)):
@@ -221,7 +269,7 @@ class SimNode(Node):
     def on_realtime_tick(self) -> None:
         if not self.session.active:
             return
-        target = self.latest_target
+        target = self.follow_trajectory() if self.hardware and self.trajectory is not None else self.latest_target
         if target is None:  # no command yet: hold
             target = np.asarray(self.session.env.ground_truth()["bucket_target"])[0]
         self.advance(target)
@@ -247,6 +295,7 @@ class SimNode(Node):
                 self.rng.normal(0.0, sigma) if sigma > 0 else 0.0
             )
             self.pub_wrench.publish(msgs.wrench_msg((0.0, 0.0, force), stamp, self.p["wrench_frame"]))
+            self.pub_scaling.publish(Float64(data=float(self.p["speed_scaling"])))
         else:
             self.pub_flag.publish(Bool(data=flag))
         if self.camera is not None:

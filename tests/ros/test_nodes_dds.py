@@ -356,10 +356,23 @@ def test_ur5e_bridge_node(ros):
     q = np.array(trajs[0].points[0].positions)
     assert np.abs(kin.forward(q) - target).max() < 1e-6
     assert np.abs(q - q0).max() < 0.5  # the nearest solution, not another branch
+    # the controller starts it on receipt (stamp 0), in move_time, every joint within pi rad/s
+    t = trajs[0].points[0].time_from_start
+    assert (trajs[0].header.stamp.sec, trajs[0].header.stamp.nanosec) == (0, 0)
+    assert (t.sec, t.nanosec) == (0, 100_000_000)
+    # a pitch step whose wrist move is above pi rad/s in 0.1 s is slowed to the limit, not sent faster
+    fast = [0.01, -0.015, 0.09, 0.35]
+    q_fast = kin.inverse(fast, q0)
+    assert np.abs(q_fast - q0).max() / 0.1 > math.pi
+    pub_t.publish(msgs.pose4_msg(fast, probe.get_clock().now().to_msg()))
+    assert wait_for(lambda: len(trajs) == 2)
+    t = trajs[1].points[0].time_from_start.sec + trajs[1].points[0].time_from_start.nanosec * 1e-9
+    speed = np.abs(np.array(trajs[1].points[0].positions) - q0) / t
+    assert t > 0.1 and speed.max() <= math.pi + 1e-6 and bridge.stretched == 1
     for bad in ([3.0, 0.0, 0.1, 0.0], [math.nan, 0, 0.1, 0]):
         pub_t.publish(msgs.pose4_msg(bad, probe.get_clock().now().to_msg()))
     time.sleep(0.3)
-    assert len(trajs) == 1 and bridge.refused == 2
+    assert len(trajs) == 2 and bridge.refused == 2
 
 
 @pytest.mark.parametrize("bad", ["builtin:nope", "/no/such/policy.npz"])

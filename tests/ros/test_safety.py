@@ -14,15 +14,15 @@ LOW, HIGH = np.array(WORKSPACE.low), np.array(WORKSPACE.high)
 
 
 def fed(sf: SafetyFilter, t: float, bucket=(0.0, 0.0, 0.1, 0.0), rock=(0.05, 0.0, 0.0), flag=False):
-    sf.set_rock(t, "tray", *rock)
+    sf.set_rock(t, "tray", *rock, now=t)
     sf.set_flag(t, flag)
-    sf.set_bucket(t, "tray", np.array(bucket))
+    sf.set_bucket(t, "tray", np.array(bucket), now=t)
 
 
 def test_enable_needs_bucket_inside_workspace():
     sf = SafetyFilter()
     assert not sf.enable(True)[0]
-    sf.set_bucket(0.0, "tray", np.array([0.3, 0.0, 0.1, 0.0]))  # outside the box, within the margin
+    sf.set_bucket(0.0, "tray", np.array([0.3, 0.0, 0.1, 0.0]), now=0.0)  # outside the box, within the margin
     ok, msg = sf.enable(True)
     assert not ok and "outside" in msg
 
@@ -45,8 +45,8 @@ def test_fuzz_never_outside_workspace_nor_above_step_limit(integrate_from):
         elif r < 0.2:
             rock[rng.integers(3)] = rng.choice(bad_values)
         frame = "tray" if rng.random() > 0.05 else "base_link"
-        sf.set_bucket(t, frame, bucket)
-        sf.set_rock(t - (1.0 if rng.random() < 0.1 else 0.0), "tray", *rock)
+        sf.set_bucket(t + (30.0 if rng.random() < 0.05 else 0.0), frame, bucket, now=t)
+        sf.set_rock(t - (1.0 if rng.random() < 0.1 else 0.0), "tray", *rock, now=t)
         sf.set_flag(t, bool(rng.random() < 0.5))
         action = rng.uniform(-5, 5, 4)
         if rng.random() < 0.1:
@@ -71,9 +71,10 @@ def test_rejects_and_holds():
     fed(sf, 0.0)
     sf.enable(True)
     target0 = sf.target.copy()
-    assert sf.set_bucket(0.1, "tray", np.array([math.nan, 0, 0.1, 0])) is not None
-    assert sf.set_rock(0.1, "camera_link", 0.0, 0.0, 0.0) is not None
-    assert sf.set_rock(0.1, "tray", 0.9, 0.0, 0.0) is not None  # outside the tray
+    assert sf.set_bucket(0.1, "tray", np.array([math.nan, 0, 0.1, 0]), now=0.1) is not None
+    assert sf.set_rock(0.1, "camera_link", 0.0, 0.0, 0.0, now=0.1) is not None
+    assert sf.set_rock(0.1, "tray", 0.9, 0.0, 0.0, now=0.1) is not None  # outside the tray
+    assert sf.rejected == {"not_finite": 1, "frame": 1, "bounds": 1}
     # inputs from t=0 are now 0.6 s old: hold (same target, a zero step)
     d = sf.step(0.6, lambda obs: np.ones(4))
     assert d.hold and "stale" in d.reason and np.array_equal(d.target, target0)
@@ -117,3 +118,23 @@ def test_observation_order_matches_contract():
     sf = SafetyFilter()
     fed(sf, 0.0, bucket=(0.01, 0.02, 0.03, 0.04), rock=(0.05, 0.06, 0.07), flag=True)
     assert np.allclose(sf.observation(), [0.05, 0.06, 0.07, 1.0, 0.01, 0.02, 0.03, 0.04])
+
+
+@pytest.mark.parametrize("integrate_from", ["measured", "target"])
+def test_future_stamps_are_refused_and_counted(integrate_from):
+    """A rock and bucket pose stamped 30 s ahead, then silence: refused, so the inputs go stale and the node
+    holds the same target instead of integrating actions with no input (the independent check's drift)."""
+    sf = SafetyFilter(SafetyConfig(integrate_from=integrate_from))
+    fed(sf, 0.0)
+    assert sf.enable(True)[0]
+    target0 = sf.target.copy()
+    assert "future" in sf.set_rock(30.0, "tray", 0.05, 0.0, 0.0, now=0.05)
+    assert "future" in sf.set_bucket(30.0, "tray", np.array([0.0, 0.0, 0.1, 0.0]), now=0.05)
+    assert sf.rejected["future"] == 2
+    sf.set_flag(0.05, False)
+    for k in range(1, 41):  # 4 s of a policy that always pushes
+        d = sf.step(0.5 + 0.1 * k, lambda obs: np.ones(4))
+        assert d.hold and "stale" in d.reason
+        assert np.array_equal(d.target, target0)
+    # within the tolerance is accepted (a sensor clock a little ahead of the node's)
+    assert sf.set_bucket(10.03, "tray", np.array([0.0, 0.0, 0.1, 0.0]), now=10.0) is None

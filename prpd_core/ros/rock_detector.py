@@ -2,9 +2,20 @@
 
 Steps: HSV colour segmentation (OpenCV) -> largest connected blob -> its pixels deprojected with the
 aligned depth (pinhole model of camera_info's K, optical frame z forward, x right, y down) -> points in
-``tray`` through the camera pose -> position = centroid, pitch = principal axis of the points in the tray
-x-z plane, as the rotation about +y that maps +x onto it (folded into [-pi/2, pi/2), a rock has no
-front). The camera sees the top surface, so the centroid's z lies above the rock's centre.
+``tray`` through the camera pose -> position = centroid of the points; pitch from the surface normals.
+
+Pitch: the rock is built of Δ-cubes, so every face normal is one of its body axes, and a rotation by
+pitch about +y turns the normals of the faces the camera sees (the top faces, and the side faces a tilt
+shows) to pitch + k·90° in the tray x-z plane. Normals come from the depth image (cross product of the
+deprojected points ``normal_step`` pixels apart, inside the eroded blob); pitch = 1/4 of the angle of
+their weighted 4-fold circular mean (weight: the normal's length in the x-z plane), refined once on the
+normals within 20° of it. That defines pitch modulo 90°: the alias nearest ``prior`` (the previous
+estimate; 0 for a rock at rest) is returned, so a tracked rock unwraps continuously. ``concentration``
+(0..1, the mean's resultant length) says how well the normals agree. The old principal-axis pitch was
+ill-defined for a square top face (±90° jumps); the normals are not.
+
+The camera sees the top surface, so the centroid's z lies above the rock's centre, and the buried or
+hidden part of a rock is missing from the centroid (docs/ros.md, "What the camera sees").
 """
 
 from __future__ import annotations
@@ -32,6 +43,10 @@ class RockDetection:
     pitch: float
     area_px: int
     n_points: int
+    concentration: float = 1.0
+    """Agreement of the surface normals behind ``pitch`` (1: all on the 4-fold axes of one rotation)."""
+    occluded: float = 0.0
+    """Fraction of the blob's border where something nearer the camera (the bucket) hides the rock."""
 
 
 @dataclass
@@ -47,6 +62,12 @@ class RockDetector:
     """Metres per depth unit (realsense 16UC1: mm)."""
     min_depth: float = 0.1
     max_depth: float = 3.0
+    normal_step: int = 2
+    """Pixels between the points whose difference gives a surface normal (noise against detail)."""
+    bridge_px: int = 4
+    """Blobs of the rock's colour this close to the largest one belong to it (the bucket's tines split it)."""
+    occluder_depth: float = 0.01
+    """A border pixel this much nearer the camera than the rock beside it [m] hides the rock."""
     _T: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -68,8 +89,12 @@ class RockDetector:
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if n <= 1:
             return np.zeros_like(mask)
-        best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-        return np.where(labels == best, 255, 0).astype(np.uint8)
+        best = labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        # The pieces a thin occluder (a tine) cuts off: blobs joined to the largest by closing the gaps.
+        k = 2 * self.bridge_px + 1
+        _, joined = cv2.connectedComponents(cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8)))
+        rock = np.isin(joined, np.unique(joined[best])) & (mask > 0)
+        return np.where(rock, 255, 0).astype(np.uint8)
 
     def points_in_tray(self, mask: np.ndarray, depth: np.ndarray, K: Intrinsics) -> np.ndarray:
         """(N, 3) tray-frame points of the mask pixels with valid depth."""
@@ -80,8 +105,9 @@ class RockDetector:
         pts_cam = np.stack([(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z], axis=1)
         return pts_cam @ self._T[:3, :3].T + self._T[:3, 3]
 
-    def detect(self, rgb: np.ndarray, depth: np.ndarray, K: Intrinsics) -> RockDetection | None:
-        """The rock's pose in ``tray``, or None when no blob of at least ``min_area_px`` with depth."""
+    def detect(self, rgb: np.ndarray, depth: np.ndarray, K: Intrinsics, prior: float = 0.0) -> RockDetection | None:
+        """The rock's pose in ``tray``, or None when no blob of at least ``min_area_px`` with depth;
+        ``prior``: the pitch whose 90° alias is chosen (the previous estimate)."""
         if rgb.shape[:2] != depth.shape[:2]:
             raise PrpdError(f"colour {rgb.shape[:2]} and aligned depth {depth.shape[:2]} differ in size")
         mask = self.segment(rgb)
@@ -92,13 +118,65 @@ class RockDetector:
         if len(pts) < max(3, self.min_area_px // 2):
             return None
         c = pts.mean(axis=0)
-        return RockDetection(float(c[0]), float(c[1]), float(c[2]), principal_pitch(pts), area, len(pts))
+        normals = self.normals_in_tray(mask, depth, K)
+        pitch, conc = cube_pitch(normals, prior)
+        return RockDetection(float(c[0]), float(c[1]), float(c[2]), pitch, area, len(pts), conc,
+                             self.occluded_border(mask, depth))
+
+    def occluded_border(self, mask: np.ndarray, depth: np.ndarray) -> float:
+        """Fraction of the pixels just outside the blob that lie nearer the camera than the rock beside them."""
+        inside = mask > 0
+        ring = (cv2.dilate(mask, np.ones((5, 5), np.uint8)) > 0) & ~inside
+        if not ring.any():
+            return 0.0
+        far = np.iinfo(np.uint16).max
+        rock_depth = cv2.erode(np.where(inside, depth, far).astype(np.uint16), np.ones((5, 5), np.uint8))
+        margin = self.occluder_depth / self.depth_scale
+        nearer = ring & (depth > 0) & (rock_depth < far) & (depth.astype(np.float64) < rock_depth - margin)
+        return float(nearer.sum()) / float(ring.sum())
+
+    def normals_in_tray(self, mask: np.ndarray, depth: np.ndarray, K: Intrinsics) -> np.ndarray:
+        """(N, 3) unit surface normals (pointing up, +z of tray) at the blob's inner pixels."""
+        k = self.normal_step
+        inner = cv2.erode(mask, np.ones((2 * k + 1, 2 * k + 1), np.uint8)) > 0
+        z = depth.astype(np.float64) * self.depth_scale
+        valid = (z > self.min_depth) & (z < self.max_depth)
+        h, w = z.shape
+        v, u = np.mgrid[0:h, 0:w]
+        cam = np.stack([(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z], axis=-1)
+        pts = cam @ self._T[:3, :3].T + self._T[:3, 3]
+        sel = inner.copy()
+        sel[:k, :] = sel[-k:, :] = sel[:, :k] = sel[:, -k:] = False
+        ok = valid & np.roll(valid, k, 0) & np.roll(valid, -k, 0) & np.roll(valid, k, 1) & np.roll(valid, -k, 1)
+        vv, uu = np.nonzero(sel & ok)
+        if len(vv) == 0:
+            return np.zeros((0, 3))
+        du = pts[vv, uu + k] - pts[vv, uu - k]
+        dv = pts[vv + k, uu] - pts[vv - k, uu]
+        n = np.cross(du, dv)
+        norm = np.linalg.norm(n, axis=1)
+        n = n[norm > 0] / norm[norm > 0, None]
+        return n * np.where(n[:, 2] < 0, -1.0, 1.0)[:, None]
 
 
-def principal_pitch(points: np.ndarray) -> float:
-    """Rotation about +y of the points' principal axis in the x-z plane, in [-pi/2, pi/2)."""
-    xz = points[:, [0, 2]] - points[:, [0, 2]].mean(axis=0)
-    w, V = np.linalg.eigh(xz.T @ xz)
-    ax, az = V[:, int(np.argmax(w))]
-    pitch = math.atan2(-az, ax)  # Ry(p) maps +x to (cos p, 0, -sin p)
-    return (pitch + math.pi / 2) % math.pi - math.pi / 2
+def cube_pitch(normals: np.ndarray, prior: float = 0.0) -> tuple[float, float]:
+    """(pitch, concentration) of a body of axis-aligned faces from its (N, 3) surface normals in tray: see
+    the module docstring. No normals: (prior, 0)."""
+    if len(normals) == 0:
+        return float(prior), 0.0
+    phi = np.arctan2(normals[:, 0], normals[:, 2])
+    weight = normals[:, 0] ** 2 + normals[:, 2] ** 2
+    total = float(weight.sum())
+    if total <= 0:
+        return float(prior), 0.0
+    theta = float(np.angle(np.sum(weight * np.exp(4j * phi)))) / 4
+    near = np.abs(_wrap(phi - theta, math.pi / 2)) < math.radians(20)
+    if np.any(near):
+        theta = float(np.angle(np.sum(weight[near] * np.exp(4j * phi[near])))) / 4
+    concentration = float(abs(np.sum(weight * np.exp(4j * phi))) / total)
+    return float(prior + _wrap(theta - prior, math.pi / 2)), concentration
+
+
+def _wrap(a, period: float):
+    """``a`` folded into [-period/2, period/2)."""
+    return (np.asarray(a) + period / 2) % period - period / 2

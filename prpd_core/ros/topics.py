@@ -18,6 +18,7 @@ TOPICS: dict[str, str] = {
     "clock": "/clock",
     "rock_pose": "/prpd/rock_pose",
     "rock_in_bucket": "/prpd/rock_in_bucket",
+    "rock_detection": "/prpd/rock_detection",
     "bucket_pose": "/prpd/bucket_pose",
     "bucket_target": "/prpd/bucket_target",
     "episode": "/prpd/episode",
@@ -56,5 +57,6 @@ RIG_TOPICS: dict[str, str] = {
     "/camera/camera/aligned_depth_to_color/image_raw": "sensor_msgs/msg/Image",
     "/speed_scaling_state_broadcaster/speed_scaling": "std_msgs/msg/Float64",
     "/io_and_status_controller/robot_program_running": "std_msgs/msg/Bool",
+    "/prpd/rock_detection": "std_msgs/msg/String",
 }
-"""Also recorded in hardware-chain and rig trials."""
+"""Also recorded in hardware-chain and rig trials: the drivers' topics and the rock detector's judgement."""

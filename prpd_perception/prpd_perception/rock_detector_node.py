@@ -1,23 +1,30 @@
-"""rock_detector: colour image + aligned depth + camera_info -> /prpd/rock_pose (frame tray).
+"""rock_detector: colour image + aligned depth + camera_info -> /prpd/rock_pose (frame tray), and a JSON
+line per frame on /prpd/rock_detection saying whether the pose is this frame's (``ok``) or a kept one.
 
 Colour and depth are paired by stamp (realsense stamps the aligned depth with the colour frame's time);
 camera_info supplies the intrinsics; ``camera_in_tray`` (7 numbers) the extrinsics. The maths is in
-prpd_core.ros.rock_detector. When the rock is not found (hidden by the bucket, out of view) the last
-detection is re-published with the new image's stamp for up to ``hold_last_s`` seconds (node clock; < 0:
-without limit), after which nothing is published and the policy node holds on the stale input."""
+prpd_core.ros.rock_detector, the judgement over time in prpd_core.ros.rock_tracker: when the rock is
+partly hidden (by the bucket, by soil) or not found, the last good estimate is re-published with the new
+image's stamp, flagged ``occluded`` or ``lost``, for up to ``hold_last_s`` seconds after the last good
+frame (node clock; < 0: without limit), after which nothing is published and the policy node holds on the
+stale input. An episode start on /prpd/episode forgets the rock."""
 
 from __future__ import annotations
+
+import json
 
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import String
 
 from prpd_core.errors import PrpdError
 from prpd_core.ros import msgs
 from prpd_core.ros.node_utils import declare, run
 from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY, RockDetector
-from prpd_core.ros.topics import TOPICS
+from prpd_core.ros.rock_tracker import OK, RockTracker
+from prpd_core.ros.topics import EVENT_QOS, TOPICS
 
 
 class RockDetectorNode(Node):
@@ -35,7 +42,15 @@ class RockDetectorNode(Node):
                 "min_area_px": (30, "smallest blob accepted as the rock [pixels]"),
                 "depth_scale": (0.001, "metres per depth unit (16UC1 mm)"),
                 "max_pair_dt": (0.02, "colour and depth stamps further apart than this [s] are not paired"),
-                "hold_last_s": (1.0, "re-publish the last detection for this long when the rock is not found [s]"),
+                "hold_last_s": (1.0, "re-publish the last good estimate for this long while the rock is hidden [s]"),
+                "occluded_border": (
+                    0.15,
+                    "a rock with more of its border than this fraction behind something nearer is partly hidden",
+                ),
+                "occluded_fraction": (
+                    0.5,
+                    "a blob smaller than this fraction of the rock's recent largest counts as partly hidden",
+                ),
             },
         )
         self.p = p
@@ -46,22 +61,36 @@ class RockDetectorNode(Node):
             min_area_px=int(p["min_area_px"]),
             depth_scale=float(p["depth_scale"]),
         )
+        self.tracker = RockTracker(
+            occluded_border=float(p["occluded_border"]), occluded_fraction=float(p["occluded_fraction"])
+        )
         self.K = None
         self.color = None
         self.depth = None
-        self.detections = 0
-        self.misses = 0
-        self.last: tuple[list[float], float] | None = None  # (pose4, time of its image)
+        self.counts = {"ok": 0, "occluded": 0, "lost": 0}
+        self.last_good_t: float | None = None
         self.pub = self.create_publisher(PoseStamped, TOPICS["rock_pose"], 10)
+        self.pub_state = self.create_publisher(String, TOPICS["rock_detection"], 10)
+        # Best effort matches realsense2_camera's reliable (SYSTEM_DEFAULT) images as well as a best-effort one.
         self.create_subscription(CameraInfo, TOPICS["color_info"], self.on_info, qos_profile_sensor_data)
         self.create_subscription(Image, TOPICS["color_image"], self.on_color, qos_profile_sensor_data)
         self.create_subscription(Image, TOPICS["depth_image"], self.on_depth, qos_profile_sensor_data)
+        self.create_subscription(String, TOPICS["episode"], self.on_episode, EVENT_QOS)
 
     def on_info(self, msg: CameraInfo) -> None:
         try:
             self.K = msgs.intrinsics_from_msg(msg)
         except PrpdError as exc:
             self.get_logger().warn(str(exc), throttle_duration_sec=5.0)
+
+    def on_episode(self, msg: String) -> None:
+        try:
+            event = json.loads(msg.data)
+        except json.JSONDecodeError:
+            return
+        if event.get("event") == "start":
+            self.tracker.reset()
+            self.last_good_t = None
 
     def on_color(self, msg: Image) -> None:
         self.color = msg
@@ -79,23 +108,28 @@ class RockDetectorNode(Node):
             return
         color, depth, self.color, self.depth = self.color, self.depth, None, None
         try:
-            det = self.detector.detect(msgs.image_to_numpy(color), msgs.image_to_numpy(depth), self.K)
+            det = self.detector.detect(
+                msgs.image_to_numpy(color), msgs.image_to_numpy(depth), self.K, prior=self.tracker.prior
+            )
         except PrpdError as exc:
             self.get_logger().warn(str(exc), throttle_duration_sec=5.0)
             return
         t = msgs.stamp_to_sec(color.header.stamp)
-        if det is None:
-            self.misses += 1
-            hold = float(self.p["hold_last_s"])
-            if self.last is not None and (hold < 0 or t - self.last[1] <= hold):
-                self.pub.publish(msgs.pose4_msg(self.last[0], color.header.stamp))
-            else:
-                self.get_logger().warn("no rock in view", throttle_duration_sec=2.0)
+        est = self.tracker.update(det)
+        if est is None:
+            self.get_logger().warn("no rock in view", throttle_duration_sec=2.0)
             return
-        self.detections += 1
-        pose = [det.x, det.y, det.z, det.pitch]
-        self.last = (pose, t)
-        self.pub.publish(msgs.pose4_msg(pose, color.header.stamp))
+        self.counts[est.state] += 1
+        if est.state == OK or self.last_good_t is None:
+            self.last_good_t = t
+        hold = float(self.p["hold_last_s"])
+        if est.state != OK and hold >= 0 and t - self.last_good_t > hold:
+            self.get_logger().warn(f"rock {est.state} for more than {hold} s", throttle_duration_sec=2.0)
+            return
+        self.pub.publish(msgs.pose4_msg(est.pose, color.header.stamp))
+        self.pub_state.publish(String(data=json.dumps({
+            "stamp": t, "state": est.state, "area_px": est.area_px, "reference_area_px": est.reference_area_px,
+        })))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -9,7 +9,8 @@ from prpd_core.camera_model import D435_COLOR_640
 from prpd_core.errors import PrpdError
 from prpd_core.ros import geometry as g
 from prpd_core.ros.force_detector import ForceDetector
-from prpd_core.ros.rock_detector import RockDetector
+from prpd_core.ros.rock_detector import RockDetection, RockDetector, cube_pitch
+from prpd_core.ros.rock_tracker import RockTracker
 from prpd_core.ros.synthetic_camera import render
 
 SLAB = (0.045, 0.03, 0.006)  # a flat rock: the visible top surface carries its pitch
@@ -68,3 +69,35 @@ def test_force_hysteresis():
         ForceDetector(axis="w")
     neg = ForceDetector(sign=-1.0, tare=-1.0, axis="norm")
     assert neg.force(3.0, 4.0, 0.0) == pytest.approx(-4.0)
+
+
+def test_cube_pitch_from_face_normals_and_its_alias():
+    def faces(pitch, weights=(1.0, 0.3)):  # top (+z) and one side (+x) face of a cube turned about +y
+        c, s = math.cos(pitch), math.sin(pitch)
+        top, side = np.array([s, 0.0, c]), np.array([c, 0.0, -s])
+        side = side * (1 if side[2] >= 0 else -1)  # normals point up, as the detector orients them
+        return np.vstack([np.tile(top, (int(100 * weights[0]), 1)), np.tile(side, (int(100 * weights[1]), 1))])
+
+    for pitch in (-0.7, -0.2, 0.0, 0.3, 0.75):
+        est, conc = cube_pitch(faces(pitch))
+        assert abs(est - pitch) < 1e-6 and conc > 0.99
+    est, _ = cube_pitch(faces(0.3), prior=math.pi / 2)  # the alias nearest the prior: 0.3 + pi/2
+    assert abs(est - (0.3 + math.pi / 2)) < 1e-6
+    assert cube_pitch(np.zeros((0, 3)), prior=0.2) == (0.2, 0.0)
+
+
+def test_rock_tracker_keeps_the_last_good_estimate():
+    def det(x, area=400, occluded=0.0):
+        return RockDetection(x, 0.0, 0.03, 0.1, area, area, 0.9, occluded)
+
+    tr = RockTracker()
+    assert tr.update(None) is None
+    assert tr.update(det(0.01)).state == "ok"
+    covered = tr.update(det(0.04, occluded=0.4))
+    assert covered.state == "occluded" and covered.pose[0] == 0.01
+    assert tr.update(det(0.05, area=100)).state == "occluded"  # shrunk to a quarter
+    lost = tr.update(None)
+    assert lost.state == "lost" and lost.pose[0] == 0.01
+    assert tr.update(det(0.02)).pose[0] == 0.02 and tr.prior == 0.1
+    tr.reset()
+    assert tr.update(None) is None

@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 from prpd_core.errors import PrpdError
+from prpd_core.ros.bag_recorder import DEFAULT_BAG_IMAGES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -68,6 +69,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="run the paper's protocol on the real rig: 5 policies x 4 rock positions per rock",
     )
     ev.add_argument("--rock", default="rock", help="--rig: name of the rock under test (goes into the bags)")
+    ev.add_argument(
+        "--rehearse",
+        action="store_true",
+        help="with --rig: run the protocol here, the hardware-mode sim node (real time, at --resolution) "
+        "standing in for the UR, camera and FT drivers; bags and table exactly as on the rig",
+    )
+    ev.add_argument(
+        "--yes",
+        action="store_true",
+        help="with --rig: answer every operator prompt with Enter (accept what the topics say)",
+    )
+    ev.add_argument(
+        "--bag-images",
+        default=DEFAULT_BAG_IMAGES,
+        metavar="PROFILE",
+        help=f"camera frames kept in the bags: all, every:N or none (default {DEFAULT_BAG_IMAGES})",
+    )
     ev.set_defaults(func=cmd_eval)
 
 
@@ -88,11 +106,17 @@ def cmd_up(args: argparse.Namespace) -> int:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
+    if args.rehearse and not args.rig:
+        raise PrpdError("--rehearse rehearses the rig protocol: give --rig too")
     if args.rig:
-        from prpd_core.ros.rig_protocol import run_rig_protocol
+        from prpd_core.ros.rig_protocol import rehearsal_overrides, run_rig_protocol
 
         files = [p.strip() for p in args.policy.split(",") if p.strip()]
-        run_rig_protocol(files, bags=args.bags, rock=args.rock, params=args.params)
+        kind = {"node_kind": "sim-hardware", "overrides": rehearsal_overrides(args.resolution, args.dr_profile,
+                                                                             args.seed)} if args.rehearse else {}
+        answer = _answer_enter if args.yes else input
+        run_rig_protocol(files, bags=args.bags, rock=args.rock, params=args.params, prompt=answer,
+                         bag_images=args.bag_images, **kind)
         return 0
     from prpd_core.ros.trial_runner import run_eval
 
@@ -106,9 +130,16 @@ def cmd_eval(args: argparse.Namespace) -> int:
         seed=args.seed,
         params=args.params,
         mode=args.mode,
+        bag_images=args.bag_images,
     )
     print(f"summary: {Path(args.bags) / 'summary.json'}, {Path(args.bags) / 'summary.csv'}")
     return 0 if summary["completed"] == summary["trials"] else 1
+
+
+def _answer_enter(message: str) -> str:
+    """--yes: the operator presses Enter at every prompt (the prompt still goes to the log)."""
+    print(f"{message}[--yes: Enter]", flush=True)
+    return ""
 
 
 def _policy_arg(policy: str) -> str:

@@ -22,7 +22,7 @@ from std_srvs.srv import SetBool
 from prpd_core.contract import ACTION_MAX, AGENT_DT, EPISODE_STEPS, WORKSPACE
 from prpd_core.errors import PrpdError
 from prpd_core.ros import launcher, msgs, policies
-from prpd_core.ros.bag_recorder import BagRecorder
+from prpd_core.ros.bag_recorder import DEFAULT_BAG_IMAGES, BagRecorder, image_stride
 from prpd_core.ros.topics import CONTRACT_TOPICS, RIG_TOPICS
 from prpd_core.ros.trial_runner import (
     RIG_ANGLES_DEG,
@@ -55,6 +55,18 @@ def judge(flag_msg, bucket_msg, ground_height: float = 0.0) -> bool:
     return bool(flag_msg.data) and float(msgs.msg_pose4(bucket_msg)[2]) > ground_height + GROUND_CLEARANCE
 
 
+def rehearsal_overrides(resolution_mm: float = 50.0, dr_profile: str = "nominal", seed: int = 0) -> dict:
+    """Node parameters for a rehearsal: the hardware-mode sim node in real time stands in for the UR driver,
+    the camera and the FT sensor; every node on the sim's clock."""
+    sim_time = {"use_sim_time": True}
+    return {
+        "sim": {"resolution_mm": float(resolution_mm), "dr_profile": dr_profile, "seed": int(seed),
+                "mode": "realtime", "chain": "hardware", "auto_reset": True},
+        **{name: dict(sim_time) for name in ("policy", "ur5e_bridge", "rock_detector", "force_detector",
+                                             "bucket_state")},
+    }
+
+
 def run_rig_protocol(
     policy_files: list[str],
     bags: str | Path,
@@ -67,8 +79,11 @@ def run_rig_protocol(
     bucket_start=BUCKET_START,
     steps: int = EPISODE_STEPS,
     agent_dt: float = AGENT_DT,
+    bag_images: str = DEFAULT_BAG_IMAGES,
 ) -> dict:
-    """Run the protocol; returns the summary. ``node_kind``/``overrides`` let a simulated rig stand in."""
+    """Run the protocol; returns the summary. ``node_kind``/``overrides`` let a simulated rig stand in
+    (``rehearsal_overrides``); ``bag_images``: the camera frames the bags keep (all, every:N, none)."""
+    image_stride(bag_images)
     if len(policy_files) != 5:
         log(f"note: the paper's protocol uses 5 policies, got {len(policy_files)}")
     loaded = [policies.load(p) for p in policy_files]
@@ -93,6 +108,7 @@ def run_rig_protocol(
         "dr_profile": "real",
         "seed": None,
         "policy_sha256": ",".join(p.sha256[:12] for p in loaded),
+        "bag_images": bag_images,
     }
     try:
         for k, (pfile, pol) in enumerate(zip(policy_files, loaded, strict=True)):
@@ -131,6 +147,7 @@ def run_rig_protocol(
                             prompt,
                             log,
                             alive,
+                            bag_images,
                         )
                     )
             finally:
@@ -175,7 +192,8 @@ def _home(node, bucket_start, agent_dt: float, alive, timeout: float = 60.0) -> 
 
 
 def _rig_trial(
-    node, i, k, pfile, sha, angle, rx, ry, rock, bags, bucket_start, steps, agent_dt, prompt, log, alive
+    node, i, k, pfile, sha, angle, rx, ry, rock, bags, bucket_start, steps, agent_dt, prompt, log, alive,
+    bag_images: str,
 ) -> TrialResult:
     path = bags / f"trial_{i:03d}"
     start_position = f"{angle} deg: rock at ({rx:.3f}, {ry:.3f}) m in tray"
@@ -206,6 +224,7 @@ def _rig_trial(
             "seed": None,
             "chain": "rig",
         },
+        images=bag_images,
     )
     node.set_recorder(rec)
     outcome, partial, success, override = "interrupted", True, None, False

@@ -10,7 +10,8 @@ shows) to pitch + k·90° in the tray x-z plane. Normals come from the depth ima
 deprojected points ``normal_step`` pixels apart, inside the eroded blob); pitch = 1/4 of the angle of
 their weighted 4-fold circular mean (weight: the normal's length in the x-z plane), refined once on the
 normals within 20° of it. That defines pitch modulo 90°: the alias nearest ``prior`` (the previous
-estimate; 0 for a rock at rest) is returned, so a tracked rock unwraps continuously. ``concentration``
+estimate; 0 for a rock at rest) is returned, in [-pi, pi) as the simulator reports it, so a tracked rock
+follows its turns. ``concentration``
 (0..1, the mean's resultant length) says how well the normals agree. The old principal-axis pitch was
 ill-defined for a square top face (±90° jumps); the normals are not.
 
@@ -46,7 +47,10 @@ class RockDetection:
     concentration: float = 1.0
     """Agreement of the surface normals behind ``pitch`` (1: all on the 4-fold axes of one rotation)."""
     occluded: float = 0.0
-    """Fraction of the blob's border where something nearer the camera (the bucket) hides the rock."""
+    """Fraction of the rock's silhouette that something nearer the camera (the bucket's tines) hides."""
+    area_m2: float = 0.0
+    """The blob's area as seen at the rock's distance [m²]: pixels × depth² / (fx·fy), the same wherever
+    the rock is in view (a lifted rock covers more pixels, not more of this)."""
 
 
 @dataclass
@@ -77,7 +81,14 @@ class RockDetector:
                 raise PrpdError(f"{name} must be 3 numbers in 0..255, got {list(v)}")
 
     def segment(self, rgb: np.ndarray) -> np.ndarray:
-        """uint8 mask (255 = rock) of the largest blob in the colour range."""
+        """uint8 mask (255 = rock) of the largest blob in the colour range, with the pieces a thin occluder
+        cut off it."""
+        return self.silhouette(rgb)[0]
+
+    def silhouette(self, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(rock mask, its closed silhouette) as uint8 (255 = in): the largest blob in the colour range
+        plus the blobs within ``bridge_px`` of it (the bucket's tines split a rock they cross), and the
+        same region with those gaps closed."""
         hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
         lo, hi = np.array(self.hsv_low, np.uint8), np.array(self.hsv_high, np.uint8)
         if lo[0] <= hi[0]:
@@ -88,13 +99,14 @@ class RockDetector:
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
         n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if n <= 1:
-            return np.zeros_like(mask)
+            return np.zeros_like(mask), np.zeros_like(mask)
         best = labels == 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-        # The pieces a thin occluder (a tine) cuts off: blobs joined to the largest by closing the gaps.
         k = 2 * self.bridge_px + 1
-        _, joined = cv2.connectedComponents(cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8)))
-        rock = np.isin(joined, np.unique(joined[best])) & (mask > 0)
-        return np.where(rock, 255, 0).astype(np.uint8)
+        closed = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
+        _, joined = cv2.connectedComponents(closed)
+        region = np.isin(joined, np.unique(joined[best])) & (closed > 0)
+        rock = region & (mask > 0)
+        return np.where(rock, 255, 0).astype(np.uint8), np.where(region, 255, 0).astype(np.uint8)
 
     def points_in_tray(self, mask: np.ndarray, depth: np.ndarray, K: Intrinsics) -> np.ndarray:
         """(N, 3) tray-frame points of the mask pixels with valid depth."""
@@ -110,7 +122,7 @@ class RockDetector:
         ``prior``: the pitch whose 90° alias is chosen (the previous estimate)."""
         if rgb.shape[:2] != depth.shape[:2]:
             raise PrpdError(f"colour {rgb.shape[:2]} and aligned depth {depth.shape[:2]} differ in size")
-        mask = self.segment(rgb)
+        mask, region = self.silhouette(rgb)
         area = int(np.count_nonzero(mask))
         if area < self.min_area_px:
             return None
@@ -118,22 +130,27 @@ class RockDetector:
         if len(pts) < max(3, self.min_area_px // 2):
             return None
         c = pts.mean(axis=0)
+        z = float(np.median(depth[mask > 0][depth[mask > 0] > 0])) * self.depth_scale
+        area_m2 = area * z * z / (K.fx * K.fy)
         normals = self.normals_in_tray(mask, depth, K)
         pitch, conc = cube_pitch(normals, prior)
         return RockDetection(float(c[0]), float(c[1]), float(c[2]), pitch, area, len(pts), conc,
-                             self.occluded_border(mask, depth))
+                             self.occluded_inside(mask, region, depth), area_m2)
 
-    def occluded_border(self, mask: np.ndarray, depth: np.ndarray) -> float:
-        """Fraction of the pixels just outside the blob that lie nearer the camera than the rock beside them."""
+    def occluded_inside(self, mask: np.ndarray, region: np.ndarray, depth: np.ndarray) -> float:
+        """Fraction of the rock's closed silhouette covered by something nearer the camera than the rock
+        beside it: tines across the rock. A bucket beside the rock (its plate behind a rock on the tines)
+        covers none of it."""
         inside = mask > 0
-        ring = (cv2.dilate(mask, np.ones((5, 5), np.uint8)) > 0) & ~inside
-        if not ring.any():
+        gaps = (region > 0) & ~inside
+        if not gaps.any():
             return 0.0
         far = np.iinfo(np.uint16).max
-        rock_depth = cv2.erode(np.where(inside, depth, far).astype(np.uint16), np.ones((5, 5), np.uint8))
+        k = 2 * self.bridge_px + 1
+        rock_depth = cv2.erode(np.where(inside, depth, far).astype(np.uint16), np.ones((k, k), np.uint8))
         margin = self.occluder_depth / self.depth_scale
-        nearer = ring & (depth > 0) & (rock_depth < far) & (depth.astype(np.float64) < rock_depth - margin)
-        return float(nearer.sum()) / float(ring.sum())
+        nearer = gaps & (depth > 0) & (rock_depth < far) & (depth.astype(np.float64) < rock_depth - margin)
+        return float(nearer.sum()) / float(np.count_nonzero(region))
 
     def normals_in_tray(self, mask: np.ndarray, depth: np.ndarray, K: Intrinsics) -> np.ndarray:
         """(N, 3) unit surface normals (pointing up, +z of tray) at the blob's inner pixels."""
@@ -174,7 +191,8 @@ def cube_pitch(normals: np.ndarray, prior: float = 0.0) -> tuple[float, float]:
     if np.any(near):
         theta = float(np.angle(np.sum(weight[near] * np.exp(4j * phi[near])))) / 4
     concentration = float(abs(np.sum(weight * np.exp(4j * phi))) / total)
-    return float(prior + _wrap(theta - prior, math.pi / 2)), concentration
+    pitch = prior + _wrap(theta - prior, math.pi / 2)
+    return float(_wrap(pitch, 2 * math.pi)), concentration
 
 
 def _wrap(a, period: float):

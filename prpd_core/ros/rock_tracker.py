@@ -1,12 +1,13 @@
 """The rock detector over time: keep the last good estimate while the rock is hidden, instead of jumping.
 
 Each frame's detection is judged against the rock's recent good ones:
-- ``ok``: found, with less than ``occluded_border`` of its border hidden by something nearer the camera,
-  at least ``occluded_fraction`` of the largest blob area of the last ``window`` good frames, and surface
-  normals that agree (``min_concentration``); it becomes the estimate;
-- ``occluded``: found but partly hidden (the bucket over it, measured on 240 rendered scenes: a hidden
-  border of 0-6 % for rocks in view at p95, 25-61 % for rocks under the tines from p5 to p95), shrunk, or
-  ragged: the last good estimate is kept;
+- ``ok``: found, with no more than ``occluded_inside`` of its silhouette hidden by something nearer the
+  camera, at least ``occluded_fraction`` of the largest area of the last ``window`` good frames (in m² at
+  the rock's distance, so lifting the rock towards the camera changes nothing), and surface normals that
+  agree (``min_concentration``); it becomes the estimate;
+- ``occluded``: found but partly hidden (tines across it; on 240 rendered scenes 0 % of the silhouette of
+  every rock in view, 4-23 % of the rocks under the tines from p5 to p95; a rock on the fork against its
+  plate is not covered), shrunk, or ragged: the last good estimate is kept;
 - ``lost``: not found: the last good estimate is kept.
 The previous estimate's pitch is the prior that picks the detector's 90° alias (prpd_core.ros.rock_detector).
 """
@@ -26,19 +27,19 @@ class RockEstimate:
     pose: tuple[float, float, float, float]
     """x, y, z, pitch in tray [m, rad]: this frame's detection when ``ok``, else the last good one."""
     state: str
-    area_px: int
-    reference_area_px: int
+    area_m2: float
+    reference_area_m2: float
 
 
 class RockTracker:
     """``update(detection or None)`` once per frame -> the estimate to publish, or None before the first."""
 
-    def __init__(self, occluded_border: float = 0.15, occluded_fraction: float = 0.5, min_concentration: float = 0.1,
+    def __init__(self, occluded_inside: float = 0.02, occluded_fraction: float = 0.5, min_concentration: float = 0.1,
                  window: int = 50) -> None:
-        self.occluded_border = occluded_border
+        self.occluded_inside = occluded_inside
         self.occluded_fraction = occluded_fraction
         self.min_concentration = min_concentration
-        self.areas: deque[int] = deque(maxlen=window)
+        self.areas: deque[float] = deque(maxlen=window)
         self.last: tuple[float, float, float, float] | None = None
 
     @property
@@ -51,17 +52,17 @@ class RockTracker:
         self.last = None
 
     def update(self, det: RockDetection | None) -> RockEstimate | None:
-        reference = max(self.areas, default=0)
+        reference = max(self.areas, default=0.0)
         if det is None:
-            return None if self.last is None else RockEstimate(self.last, LOST, 0, reference)
+            return None if self.last is None else RockEstimate(self.last, LOST, 0.0, reference)
         pose = (det.x, det.y, det.z, det.pitch)
         partial = (
-            det.occluded > self.occluded_border
-            or det.area_px < self.occluded_fraction * reference
+            det.occluded > self.occluded_inside
+            or det.area_m2 < self.occluded_fraction * reference
             or det.concentration < self.min_concentration
         )
         if partial and self.last is not None:
-            return RockEstimate(self.last, OCCLUDED, det.area_px, reference)
-        self.areas.append(det.area_px)
+            return RockEstimate(self.last, OCCLUDED, det.area_m2, reference)
+        self.areas.append(det.area_m2)
         self.last = pose
-        return RockEstimate(pose, OCCLUDED if partial else OK, det.area_px, reference)
+        return RockEstimate(pose, OCCLUDED if partial else OK, det.area_m2, reference)

@@ -34,7 +34,7 @@ from trajectory_msgs.msg import JointTrajectory
 from prpd_core.contract import AGENT_DT, EPISODE_STEPS
 from prpd_core.errors import PrpdError
 from prpd_core.ros import launcher, policies
-from prpd_core.ros.bag_recorder import BagRecorder
+from prpd_core.ros.bag_recorder import DEFAULT_BAG_IMAGES, BagRecorder, image_stride
 from prpd_core.ros.topics import CONTRACT_TOPICS, EVENT_QOS, LATCHED_QOS, RIG_TOPICS, TOPICS
 
 MSG_CLASSES = {
@@ -218,6 +218,7 @@ def run_eval(
     trial_timeout: float | None = None,
     startup_timeout: float = 900.0,
     log: Callable[[str], None] = print,
+    bag_images: str = DEFAULT_BAG_IMAGES,
 ) -> dict:
     """Sim-in-the-loop trials through the nodes (what ``prpd ros eval`` runs); callable from Python.
 
@@ -226,7 +227,8 @@ def run_eval(
     (``bags/trial_000`` ...; the folder must not hold trials yet); ``chain``: ``processed`` or ``hardware``;
     ``dr_profile``: ``nominal`` or ``paper``; ``seed``: the sim node's environment seed (trial i is the
     i-th episode of that seed); ``params``: a ROS 2 parameter YAML applied under these settings;
-    ``mode``: ``lockstep`` or ``realtime``; ``log``: where progress lines go.
+    ``mode``: ``lockstep`` or ``realtime``; ``log``: where progress lines go; ``bag_images``: the image
+    recording profile (prpd_core.ros.bag_recorder: ``all``, ``every:N``, ``none``).
 
     Returns the summary (also written to ``bags/summary.json`` and ``bags/summary.csv``): the metadata,
     ``trials``, ``completed``, ``successes``, ``success_rate`` (over completed trials, None if none),
@@ -239,6 +241,7 @@ def run_eval(
         raise PrpdError(f"--trials must be at least 1, got {trials}")
     if not (math.isfinite(resolution_mm) and resolution_mm > 0):
         raise PrpdError(f"--resolution must be a positive number of mm, got {resolution_mm}")
+    image_stride(bag_images)  # a malformed profile fails before any node starts
     pol = policies.load(policy)  # fail early on a bad file, and for the hash
     bags = Path(bags)
     if bags.exists() and any(bags.glob("trial_*")):
@@ -290,6 +293,7 @@ def run_eval(
         "bucket": simulated,
         "agent_dt": AGENT_DT,
         "episode_steps": EPISODE_STEPS,
+        "bag_images": bag_images,
     }
     results: list[TrialResult] = []
     group = launcher.ProcessGroup(specs, params_file, bags / "logs")
@@ -350,7 +354,8 @@ def _sim_trial(
     """One trial; its result is appended to ``results`` even when it is interrupted (then re-raised)."""
     path = bags / f"trial_{i:03d}"
     t0 = time.monotonic()
-    rec = BagRecorder(path, {**base_meta, "trial_index": i, "start_position": "simulator (seeded)"})
+    rec = BagRecorder(path, {**base_meta, "trial_index": i, "start_position": "simulator (seeded)"},
+                      images=base_meta["bag_images"])
     node.set_recorder(rec)
     episode, steps, success = -1, 0, None
     outcome, partial = "interrupted", True

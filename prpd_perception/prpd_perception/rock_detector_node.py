@@ -43,9 +43,9 @@ class RockDetectorNode(Node):
                 "depth_scale": (0.001, "metres per depth unit (16UC1 mm)"),
                 "max_pair_dt": (0.02, "colour and depth stamps further apart than this [s] are not paired"),
                 "hold_last_s": (1.0, "re-publish the last good estimate for this long while the rock is hidden [s]"),
-                "occluded_border": (
-                    0.15,
-                    "a rock with more of its border than this fraction behind something nearer is partly hidden",
+                "occluded_inside": (
+                    0.02,
+                    "a rock with more of its silhouette than this behind something nearer (tines) is partly hidden",
                 ),
                 "occluded_fraction": (
                     0.5,
@@ -62,7 +62,7 @@ class RockDetectorNode(Node):
             depth_scale=float(p["depth_scale"]),
         )
         self.tracker = RockTracker(
-            occluded_border=float(p["occluded_border"]), occluded_fraction=float(p["occluded_fraction"])
+            occluded_inside=float(p["occluded_inside"]), occluded_fraction=float(p["occluded_fraction"])
         )
         self.K = None
         self.color = None
@@ -128,7 +128,8 @@ class RockDetectorNode(Node):
             return
         self.pub.publish(msgs.pose4_msg(est.pose, color.header.stamp))
         self.pub_state.publish(String(data=json.dumps({
-            "stamp": t, "state": est.state, "area_px": est.area_px, "reference_area_px": est.reference_area_px,
+            "stamp": t, "state": est.state, "area_cm2": round(est.area_m2 * 1e4, 2),
+            "reference_area_cm2": round(est.reference_area_m2 * 1e4, 2),
         })))
 
 

@@ -129,5 +129,6 @@ def test_rock_under_the_bucket_keeps_its_last_good_estimate():
             states.append(est.state)
             poses.append(np.array(est.pose))
     assert states == ["ok", "ok", "occluded", "occluded", "ok"], states
-    assert raw[2].occluded > 0.15 > raw[1].occluded
+    assert raw[2].occluded > 0.02 and raw[1].occluded == 0.0
+    assert abs(raw[0].area_m2 - raw[1].area_m2) < 0.05 * raw[0].area_m2
     assert np.array_equal(poses[2], poses[1]) and np.array_equal(poses[3], poses[1])

@@ -88,7 +88,7 @@ def test_cube_pitch_from_face_normals_and_its_alias():
 
 def test_rock_tracker_keeps_the_last_good_estimate():
     def det(x, area=400, occluded=0.0):
-        return RockDetection(x, 0.0, 0.03, 0.1, area, area, 0.9, occluded)
+        return RockDetection(x, 0.0, 0.03, 0.1, area, area, 0.9, occluded, area * 1e-5)
 
     tr = RockTracker()
     assert tr.update(None) is None

@@ -5,7 +5,7 @@ scripted operator: homing, prompts, one bag per trial, operator overrides."""
 import pytest
 
 from prpd_core.ros.bag_recorder import read_bag
-from prpd_core.ros.rig_protocol import rock_positions, run_rig_protocol
+from prpd_core.ros.rig_protocol import rehearsal_overrides, rock_positions, run_rig_protocol
 from prpd_core.ros.topics import CONTRACT_TOPICS, RIG_TOPICS
 
 
@@ -25,17 +25,8 @@ def test_rig_protocol_on_the_simulated_rig(tmp_path):
         prompts.append(msg)
         return next(answers) if "topics say" in msg else ""
 
-    sim_time = {"use_sim_time": True}
-    overrides = {
-        "sim": {"resolution_mm": 70.0, "mode": "realtime", "chain": "hardware", "auto_reset": True},
-        "policy": dict(sim_time),
-        "ur5e_bridge": dict(sim_time),
-        "rock_detector": dict(sim_time),
-        "force_detector": dict(sim_time),
-        "bucket_state": dict(sim_time),
-    }
     summary = run_rig_protocol(["builtin:scripted"], tmp_path / "bags", rock="sim_rock", prompt=operator,
-                               log=print, node_kind="sim-hardware", overrides=overrides)
+                               log=print, node_kind="sim-hardware", overrides=rehearsal_overrides(70.0))
     assert summary["trials"] == 4 and summary["completed"] == 4, summary["results"]
     assert sum("place rock" in p for p in prompts) == 4
     results = summary["results"]

@@ -49,8 +49,8 @@ class RockDetection:
     occluded: float = 0.0
     """Fraction of the rock's silhouette that something nearer the camera (the bucket's tines) hides."""
     area_m2: float = 0.0
-    """The blob's area as seen at the rock's distance [m²]: pixels × depth² / (fx·fy), the same wherever
-    the rock is in view (a lifted rock covers more pixels, not more of this)."""
+    """The blob's area at the rock's distance [m²]: pixels × depth² / (fx·fy); a lifted rock covers more
+    pixels, not more of this, so a drop means less of the rock is in view."""
 
 
 @dataclass

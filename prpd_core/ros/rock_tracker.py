@@ -2,19 +2,21 @@
 
 Each frame's detection is judged against the rock's recent good ones:
 - ``ok``: found, with no more than ``occluded_inside`` of its silhouette hidden by something nearer the
-  camera, at least ``occluded_fraction`` of the largest area of the last ``window`` good frames (in m² at
-  the rock's distance, so lifting the rock towards the camera changes nothing), and surface normals that
-  agree (``min_concentration``); it becomes the estimate;
-- ``occluded``: found but partly hidden (tines across it; on 240 rendered scenes 0 % of the silhouette of
-  every rock in view, 4-23 % of the rocks under the tines from p5 to p95; a rock on the fork against its
-  plate is not covered), shrunk, or ragged: the last good estimate is kept;
+  camera and surface normals that agree (``min_concentration``); it becomes the estimate;
+- ``occluded``: found but under the tines (on 240 rendered scenes 0 % of the silhouette of every rock in
+  view is covered, 4-23 % of the rocks under the tines from p5 to p95; a rock on the fork against its
+  plate is not covered) or ragged: the last good estimate is kept;
 - ``lost``: not found: the last good estimate is kept.
 The previous estimate's pitch is the prior that picks the detector's 90° alias (prpd_core.ros.rock_detector).
+
+A rock that is only partly in view (lifted on the fork towards the camera, out of the image) is not held:
+its centroid moves with it, which is closer to the simulator's observation than a frozen pose. Holding
+on a shrunken blob as well cost the trained Δ30 policy 5 of 8 paired hardware-chain episodes (2/8 against
+8/8 without; bench/ros_equivalence.py --paired, paper DR).
 """
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 from prpd_core.ros.rock_detector import RockDetection
@@ -28,18 +30,14 @@ class RockEstimate:
     """x, y, z, pitch in tray [m, rad]: this frame's detection when ``ok``, else the last good one."""
     state: str
     area_m2: float
-    reference_area_m2: float
 
 
 class RockTracker:
     """``update(detection or None)`` once per frame -> the estimate to publish, or None before the first."""
 
-    def __init__(self, occluded_inside: float = 0.02, occluded_fraction: float = 0.5, min_concentration: float = 0.1,
-                 window: int = 50) -> None:
+    def __init__(self, occluded_inside: float = 0.02, min_concentration: float = 0.1) -> None:
         self.occluded_inside = occluded_inside
-        self.occluded_fraction = occluded_fraction
         self.min_concentration = min_concentration
-        self.areas: deque[float] = deque(maxlen=window)
         self.last: tuple[float, float, float, float] | None = None
 
     @property
@@ -48,21 +46,14 @@ class RockTracker:
         return 0.0 if self.last is None else self.last[3]
 
     def reset(self) -> None:
-        self.areas.clear()
         self.last = None
 
     def update(self, det: RockDetection | None) -> RockEstimate | None:
-        reference = max(self.areas, default=0.0)
         if det is None:
-            return None if self.last is None else RockEstimate(self.last, LOST, 0.0, reference)
+            return None if self.last is None else RockEstimate(self.last, LOST, 0.0)
         pose = (det.x, det.y, det.z, det.pitch)
-        partial = (
-            det.occluded > self.occluded_inside
-            or det.area_m2 < self.occluded_fraction * reference
-            or det.concentration < self.min_concentration
-        )
+        partial = det.occluded > self.occluded_inside or det.concentration < self.min_concentration
         if partial and self.last is not None:
-            return RockEstimate(self.last, OCCLUDED, det.area_m2, reference)
-        self.areas.append(det.area_m2)
+            return RockEstimate(self.last, OCCLUDED, det.area_m2)
         self.last = pose
-        return RockEstimate(pose, OCCLUDED if partial else OK, det.area_m2, reference)
+        return RockEstimate(pose, OCCLUDED if partial else OK, det.area_m2)

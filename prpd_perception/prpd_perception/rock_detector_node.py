@@ -47,10 +47,6 @@ class RockDetectorNode(Node):
                     0.02,
                     "a rock with more of its silhouette than this behind something nearer (tines) is partly hidden",
                 ),
-                "occluded_fraction": (
-                    0.5,
-                    "a blob smaller than this fraction of the rock's recent largest counts as partly hidden",
-                ),
             },
         )
         self.p = p
@@ -61,9 +57,7 @@ class RockDetectorNode(Node):
             min_area_px=int(p["min_area_px"]),
             depth_scale=float(p["depth_scale"]),
         )
-        self.tracker = RockTracker(
-            occluded_inside=float(p["occluded_inside"]), occluded_fraction=float(p["occluded_fraction"])
-        )
+        self.tracker = RockTracker(occluded_inside=float(p["occluded_inside"]))
         self.K = None
         self.color = None
         self.depth = None
@@ -129,7 +123,6 @@ class RockDetectorNode(Node):
         self.pub.publish(msgs.pose4_msg(est.pose, color.header.stamp))
         self.pub_state.publish(String(data=json.dumps({
             "stamp": t, "state": est.state, "area_cm2": round(est.area_m2 * 1e4, 2),
-            "reference_area_cm2": round(est.reference_area_m2 * 1e4, 2),
         })))
 
 

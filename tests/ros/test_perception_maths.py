@@ -95,9 +95,10 @@ def test_rock_tracker_keeps_the_last_good_estimate():
     assert tr.update(det(0.01)).state == "ok"
     covered = tr.update(det(0.04, occluded=0.4))
     assert covered.state == "occluded" and covered.pose[0] == 0.01
-    assert tr.update(det(0.05, area=100)).state == "occluded"  # shrunk to a quarter
+    partly_in_view = tr.update(det(0.05, area=100))  # lifted out of the image: follows, not held
+    assert partly_in_view.state == "ok" and partly_in_view.pose[0] == 0.05
     lost = tr.update(None)
-    assert lost.state == "lost" and lost.pose[0] == 0.01
+    assert lost.state == "lost" and lost.pose[0] == 0.05
     assert tr.update(det(0.02)).pose[0] == 0.02 and tr.prior == 0.1
     tr.reset()
     assert tr.update(None) is None

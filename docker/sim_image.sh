@@ -23,7 +23,7 @@ options:
   --base-image NAME   base image tag (default prpd-base:bookworm)
   --image NAME        sim image tag (default prpd-sim:latest)
   --suite SUITE       Debian suite for the base (default bookworm: Python 3.11)
-  --mirror URL        Debian mirror (default http://deb.debian.org/debian)
+  --mirror URL        Debian mirror (default: debootstrap's own)
   --rebuild-base      rebuild the base image even if it exists
   --no-cache          build the sim image without the build cache
   --skip-build        use the existing sim image
@@ -47,7 +47,7 @@ REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BASE_IMAGE=prpd-base:bookworm
 IMAGE=prpd-sim:latest
 SUITE=bookworm
-MIRROR=http://deb.debian.org/debian
+MIRROR=""
 REBUILD_BASE=0
 NO_CACHE=()
 SKIP_BUILD=0
@@ -136,10 +136,13 @@ BASE_S=0
 if [ "$REBUILD_BASE" = 1 ] || ! docker image inspect "$BASE_IMAGE" > /dev/null 2>&1; then
     command -v debootstrap > /dev/null || die "base image $BASE_IMAGE missing and debootstrap is not installed (apt-get install debootstrap)"
     TMP_ROOTFS=$(mktemp -d /tmp/docker-rootfs.XXXXXX)
-    log "debootstrap --variant=minbase $SUITE $MIRROR -> $TMP_ROOTFS"
+    log "debootstrap --variant=minbase $SUITE $TMP_ROOTFS $MIRROR"
     t0=$SECONDS
-    nice -n 10 debootstrap --variant=minbase "$SUITE" "$TMP_ROOTFS" "$MIRROR" > "$OUT/debootstrap.log" 2>&1 \
+    nice -n 10 debootstrap --variant=minbase "$SUITE" "$TMP_ROOTFS" ${MIRROR:+"$MIRROR"} > "$OUT/debootstrap.log" 2>&1 \
         || die "debootstrap failed: see $OUT/debootstrap.log (last line: $(tail -1 "$OUT/debootstrap.log"))"
+    # debootstrap wrote "deb MIRROR SUITE main": add the suite's updates and security archives.
+    MIRROR=$(awk '$1 == "deb" {print $2; exit}' "$TMP_ROOTFS/etc/apt/sources.list")
+    [ -n "$MIRROR" ] || die "no mirror in the debootstrapped /etc/apt/sources.list"
     {
         echo "deb $MIRROR $SUITE main"
         echo "deb $MIRROR $SUITE-updates main"

@@ -1,7 +1,11 @@
 # PRPD ROS 2 image for the rig: the official ROS 2 Jazzy image + the UR and RealSense drivers (apt) + prpd_core
 # and our three ament_python packages built with colcon. One image serves every service of compose.yaml.
 #   docker build -f docker/Dockerfile -t prpd-rig .          (from the repository root)
-# Not built in this project's CI: the development machine has no Docker engine and no network (docs/ros.md).
+#   (or with BuildKit and the host network, as docker/sim_image.sh builds the sim image: docker build --network host)
+# Not built on the development machine: Docker runs there (docker/sim_image.sh builds and runs the simulation
+# image, docker/Dockerfile.sim), but this image needs the ROS 2 apt repository and the ros:jazzy-ros-base
+# image, and that machine reaches only package registries (PyPI, Debian's archive). Build it the same way
+# where both are reachable (docs/ros.md, "Docker images"). Not part of CI.
 FROM ros:jazzy-ros-base
 
 SHELL ["/bin/bash", "-o", "pipefail", "-c"]

@@ -1,6 +1,8 @@
 # The rig: UR5e driver, RealSense camera, Robotiq FT 300, and the PRPD nodes, all from docker/Dockerfile.
 #   ROBOT_IP=192.168.1.102 POLICY=policy.npz docker compose -f docker/compose.yaml up
 #   docker compose -f docker/compose.yaml run --rm eval     (the paper's 20-trial protocol, interactive)
+# The image (docker/Dockerfile) is built where the ROS 2 apt repository is reachable: not on the development
+# machine, which runs only the simulation image (docker/sim_image.sh; docs/ros.md, "Docker images").
 # Host network + host IPC: every container shares localhost discovery and Fast DDS shared memory
 # (the project's profile, 16 MB segments, so 640x480 images stay on shared memory).
 x-ros: &ros

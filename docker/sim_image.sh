@@ -11,8 +11,8 @@ Builds the simulation image (docker/Dockerfile.sim) and runs it end to end:
      under nice; log /tmp/docker-dockerd.log);
   2. builds the base image from Debian's packages if it is missing (debootstrap --variant=minbase + docker import);
   3. builds the sim image with BuildKit and --network host; the machine's pip configuration goes in as build
-     secrets (written by docker/pip_build_config.py into the git-ignored docker/.pip-build/, which also
-     serves the local wheel folders on 127.0.0.1 while the build runs);
+     secrets (written by docker/pip_build_config.py into the git-ignored docker/.pip-build/, removed after
+     the build; it also serves the local wheel folders on 127.0.0.1 while the build runs);
   4. runs the default ROS tests in a container (pytest -m "not slow" tests/ros);
   5. runs `prpd ros eval` with --bags in a container, reads the bags back with rosbags in the container,
      copies them out with docker cp and prints a summary.
@@ -102,8 +102,14 @@ note() { echo "$*" | tee -a "$SUMMARY"; }
 TMP_ROOTFS=""
 PIPSRV_PID=""
 CONTAINERS=()
-cleanup() {
+# The loopback server of the local wheel folders, and the copies of the pip configuration it came with.
+stop_pip_server() {
     if [ -n "$PIPSRV_PID" ]; then kill "$PIPSRV_PID" 2> /dev/null || true; wait "$PIPSRV_PID" 2> /dev/null || true; fi
+    PIPSRV_PID=""
+    rm -rf "$REPO/docker/.pip-build"
+}
+cleanup() {
+    stop_pip_server
     if [ -n "$TMP_ROOTFS" ] && [ -d "$TMP_ROOTFS" ]; then rm -rf --one-file-system "$TMP_ROOTFS"; fi
     for c in "${CONTAINERS[@]}"; do docker rm -f "$c" > /dev/null 2>&1 || true; done
 }
@@ -186,7 +192,7 @@ else
         die "docker build failed: see $OUT/build.log"
     fi
     BUILD_S=$((SECONDS - t0))
-    kill "$PIPSRV_PID" 2> /dev/null || true; wait "$PIPSRV_PID" 2> /dev/null || true; PIPSRV_PID=""
+    stop_pip_server
     grep -E '^#[0-9]+ [0-9.]+ torch ' "$OUT/build.log" | tail -1 | sed 's/^/  build: /' || true
     note "sim image $IMAGE built in ${BUILD_S} s"
 fi

@@ -6,6 +6,9 @@ prpd_policy:
     trigger: timer
     agent_dt: 0.1
     input_timeout: 0.5
+    future_tolerance: 0.05       # poses stamped further ahead of this machine's clock are refused
+    require_speed_scaling: true  # hold until ur_robot_driver's speed scaling arrives; stretch below 100 %
+    require_program_running: true
     enabled: false
 prpd_ur5e_bridge:
   ros__parameters:
@@ -13,6 +16,8 @@ prpd_ur5e_bridge:
     tool_offset: [0.0, 0.0, 0.2, 1.0, 0.0, 0.0, 0.0]
     move_time: 0.1
     max_joint_step: 0.5
+    max_joint_speed: [3.14159, 3.14159, 3.14159, 3.14159, 3.14159, 3.14159]  # ur_description ur5e joint_limits.yaml
+    max_move_time: 0.5           # slower than this at the speed limits: refused
 prpd_rock_detector:
   ros__parameters:
     camera_in_tray: [0.0, 0.0, 0.6, 1.0, 0.0, 0.0, 0.0]

@@ -24,6 +24,7 @@ import yaml
 
 from prpd_core import contract
 from prpd_core.errors import PrpdError
+from prpd_core.progress import Progress
 from prpd_core.rl.checkpoint import load_checkpoint, save_checkpoint
 from prpd_core.rl.config import RunConfig, config_from_dict
 from prpd_core.rl.envs import EnvFactory, VecEnv, make_env_factory, make_mix_env, task_layout
@@ -436,17 +437,12 @@ class Runner:
 
     @contextlib.contextmanager
     def _progress_bar(self):
-        """Yields ``update(record)``; a rich bar with Δ, success, alpha and samples when enabled."""
+        """Yields ``update(record)``: Δ, success, alpha and samples, as a bar on a terminal and as a line
+        every ~30 s in a log (prpd_core.progress)."""
         if not self.progress:
             yield lambda record: None
             return
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-        columns = (TextColumn("[bold]PRPD"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                   TextColumn("{task.fields[info]}"))
-        with Progress(*columns, transient=False) as progress:
-            task = progress.add_task("train", total=self.cfg.schedule.max_iterations,
-                                     completed=self.iteration, info="")
+        with Progress("PRPD", self.cfg.schedule.max_iterations, done=self.iteration) as progress:
 
             def update(record: dict) -> None:
                 succ = record.get("success")
@@ -454,6 +450,6 @@ class Runner:
                         f"α {record.get('alpha', 0.0):.2f}  samples {record['samples']:,}")
                 if record.get("eval_success_finest") is not None:
                     info += f"  eval@Δ{self.finest:g} {record['eval_success_finest']:.2f}"
-                progress.update(task, completed=self.iteration, info=info)
+                progress.update(self.iteration, info)
 
             yield update

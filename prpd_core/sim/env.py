@@ -70,6 +70,9 @@ def check_device(device: str) -> str:
     """Return ``device`` if Warp and torch both know it ('cpu', 'cuda', 'cuda:N'), else raise."""
     import warp as wp
 
+    from prpd_core.progress import quiet_warp
+
+    quiet_warp()  # before Warp initialises: its banner and kernel-load lines only with prpd --verbose
     try:
         wp.get_device(device)
         torch.device(device)

@@ -16,7 +16,10 @@ import warp as wp
 from newton import ParticleFlags
 
 from prpd_core.errors import PrpdError
+from prpd_core.progress import quiet_warp
 from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_THICKNESS, TABLE_HALF_WIDTH, BucketGeometry, Scene
+
+quiet_warp()  # before Warp initialises: its banner and kernel-load lines only with prpd --verbose
 
 WORLD_SPACING = 1.0
 """Distance between neighbouring worlds [m] (far beyond any particle or bucket reach)."""

@@ -7,7 +7,8 @@ prpd_rock_detector:
     min_area_px: 30
     depth_scale: 0.001
     max_pair_dt: 0.02
-    hold_last_s: 1.0             # re-publish the last detection while the rock is hidden [s]
+    hold_last_s: 1.0             # re-publish the last good estimate while the rock is hidden [s]
+    occluded_inside: 0.02        # more of the rock's silhouette than this under the tines: keep the last estimate
 prpd_force_detector:
   ros__parameters:
     on_threshold: 3.0            # [N]

@@ -48,6 +48,8 @@ class RockDetection:
     """Agreement of the surface normals behind ``pitch`` (1: all on the 4-fold axes of one rotation)."""
     occluded: float = 0.0
     """Fraction of the rock's silhouette that something nearer the camera (the bucket's tines) hides."""
+    at_edge: bool = False
+    """The blob touches the image border: part of the rock is outside the view (lifted on the fork)."""
     area_m2: float = 0.0
     """The blob's area at the rock's distance [m²]: pixels × depth² / (fx·fy); a lifted rock covers more
     pixels, not more of this, so a drop means less of the rock is in view."""
@@ -134,8 +136,9 @@ class RockDetector:
         area_m2 = area * z * z / (K.fx * K.fy)
         normals = self.normals_in_tray(mask, depth, K)
         pitch, conc = cube_pitch(normals, prior)
+        at_edge = bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
         return RockDetection(float(c[0]), float(c[1]), float(c[2]), pitch, area, len(pts), conc,
-                             self.occluded_inside(mask, region, depth), area_m2)
+                             self.occluded_inside(mask, region, depth), at_edge, area_m2)
 
     def occluded_inside(self, mask: np.ndarray, region: np.ndarray, depth: np.ndarray) -> float:
         """Fraction of the rock's closed silhouette covered by something nearer the camera than the rock

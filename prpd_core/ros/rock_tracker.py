@@ -1,44 +1,71 @@
-"""The rock detector over time: keep the last good estimate while the rock is hidden, instead of jumping.
+"""The rock detector over time: keep the last good estimate while the rock is hidden, and carry it with the
+fork while it is on the fork and out of the camera's view.
 
-Each frame's detection is judged against the rock's recent good ones:
-- ``ok``: found, with no more than ``occluded_inside`` of its silhouette hidden by something nearer the
-  camera and surface normals that agree (``min_concentration``); it becomes the estimate;
-- ``occluded``: found but under the tines (on 240 rendered scenes 0 % of the silhouette of every rock in
-  view is covered, 4-23 % of the rocks under the tines from p5 to p95; a rock on the fork against its
-  plate is not covered) or ragged: the last good estimate is kept;
-- ``lost``: not found: the last good estimate is kept.
+Each frame's detection is judged, with the measured bucket pose and the rock-in-bucket flag beside it:
+- ``ok``: found, in full view (the blob does not touch the image border), with no more than
+  ``occluded_inside`` of its silhouette hidden by something nearer the camera and surface normals that
+  agree (``min_concentration``); it becomes the estimate, and its pose in the bucket frame is kept;
+- ``carried``: not usable (hidden, cut by the image border or not found) while the flag says the rock is
+  on the fork: the last good pose in the bucket frame, moved with the measured bucket pose (x, y, z
+  through the bucket's pitch, pitch plus the bucket's pitch change); a rock lifted towards the camera
+  leaves the image, and the fork's joints know where it went;
+- ``occluded``: under the tines (on 240 rendered scenes 0 % of the silhouette of every rock in view is
+  covered, 4-23 % of the rocks under the tines from p5 to p95) or ragged, and not on the fork: the last
+  good estimate is kept;
+- ``edge``: cut by the image border and not on the fork: this frame's detection, as it is;
+- ``lost``: not found and not on the fork: the last good estimate is kept.
 The previous estimate's pitch is the prior that picks the detector's 90° alias (prpd_core.ros.rock_detector).
 
-A rock that is only partly in view (lifted on the fork towards the camera, out of the image) is not held:
-its centroid moves with it, which is closer to the simulator's observation than a frozen pose. Holding
-on a shrunken blob as well cost the trained Δ30 policy 5 of 8 paired hardware-chain episodes (2/8 against
-8/8 without; bench/ros_equivalence.py --paired, paper DR).
+Measured with the trained Δ30 policy through the hardware chain (bench/ros_equivalence.py --paired, paper
+DR): also holding a rock whose blob shrank (one lifted out of view) cost 5 of 8 paired episodes.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+import numpy as np
 
 from prpd_core.ros.rock_detector import RockDetection
 
-OK, OCCLUDED, LOST = "ok", "occluded", "lost"
+OK, CARRIED, OCCLUDED, EDGE, LOST = "ok", "carried", "occluded", "edge", "lost"
 
 
 @dataclass(frozen=True)
 class RockEstimate:
     pose: tuple[float, float, float, float]
-    """x, y, z, pitch in tray [m, rad]: this frame's detection when ``ok``, else the last good one."""
+    """x, y, z, pitch in tray [m, rad]: this frame's detection (``ok``, ``edge``), carried with the fork
+    (``carried``), or the last good one (``occluded``, ``lost``)."""
     state: str
     area_m2: float
 
 
+def in_bucket_frame(pose, bucket) -> np.ndarray:
+    """A rock pose [x, y, z, pitch] in tray as [x, y, z, pitch] in the frame of bucket pose [x, y, z, pitch]."""
+    d = np.asarray(pose[:3], dtype=float) - np.asarray(bucket[:3], dtype=float)
+    c, s = math.cos(bucket[3]), math.sin(bucket[3])
+    return np.array([c * d[0] - s * d[2], d[1], s * d[0] + c * d[2], pose[3] - bucket[3]])
+
+
+def from_bucket_frame(rel, bucket) -> np.ndarray:
+    """The inverse of ``in_bucket_frame``: a pose in the bucket frame back in tray."""
+    c, s = math.cos(bucket[3]), math.sin(bucket[3])
+    x, y, z = rel[0], rel[1], rel[2]
+    pitch = (rel[3] + bucket[3] + math.pi) % (2 * math.pi) - math.pi
+    return np.array([bucket[0] + c * x + s * z, bucket[1] + y, bucket[2] - s * x + c * z, pitch])
+
+
 class RockTracker:
-    """``update(detection or None)`` once per frame -> the estimate to publish, or None before the first."""
+    """``update(detection or None, bucket_pose, in_bucket)`` once per frame -> the estimate to publish, or
+    None before the first; see the module docstring."""
 
     def __init__(self, occluded_inside: float = 0.02, min_concentration: float = 0.1) -> None:
         self.occluded_inside = occluded_inside
         self.min_concentration = min_concentration
         self.last: tuple[float, float, float, float] | None = None
+        self.on_fork: np.ndarray | None = None
+        """The last good pose in the bucket frame of its own frame's bucket pose."""
 
     @property
     def prior(self) -> float:
@@ -47,13 +74,21 @@ class RockTracker:
 
     def reset(self) -> None:
         self.last = None
+        self.on_fork = None
 
-    def update(self, det: RockDetection | None) -> RockEstimate | None:
-        if det is None:
-            return None if self.last is None else RockEstimate(self.last, LOST, 0.0)
-        pose = (det.x, det.y, det.z, det.pitch)
-        partial = det.occluded > self.occluded_inside or det.concentration < self.min_concentration
-        if partial and self.last is not None:
-            return RockEstimate(self.last, OCCLUDED, det.area_m2)
-        self.last = pose
-        return RockEstimate(pose, OCCLUDED if partial else OK, det.area_m2)
+    def update(self, det: RockDetection | None, bucket_pose=None, in_bucket: bool = False) -> RockEstimate | None:
+        area = 0.0 if det is None else det.area_m2
+        hidden = det is not None and (det.occluded > self.occluded_inside or det.concentration < self.min_concentration)
+        if det is not None and not hidden and not det.at_edge:
+            self.last = (det.x, det.y, det.z, det.pitch)
+            if bucket_pose is not None:
+                self.on_fork = in_bucket_frame(self.last, bucket_pose)
+            return RockEstimate(self.last, OK, area)
+        if in_bucket and bucket_pose is not None and self.on_fork is not None:
+            self.last = tuple(float(v) for v in from_bucket_frame(self.on_fork, bucket_pose))
+            return RockEstimate(self.last, CARRIED, area)
+        if det is not None and not hidden:  # cut by the border, not on the fork: what is seen
+            return RockEstimate((det.x, det.y, det.z, det.pitch), EDGE, area)
+        if self.last is None:
+            return None if det is None else RockEstimate((det.x, det.y, det.z, det.pitch), OCCLUDED, area)
+        return RockEstimate(self.last, LOST if det is None else OCCLUDED, area)

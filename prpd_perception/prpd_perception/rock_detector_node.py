@@ -1,10 +1,12 @@
 """rock_detector: colour image + aligned depth + camera_info -> /prpd/rock_pose (frame tray), and a JSON
-line per frame on /prpd/rock_detection saying whether the pose is this frame's (``ok``) or a kept one.
+line per frame on /prpd/rock_detection saying whether the pose is this frame's (``ok``, ``edge``), carried
+with the fork (``carried``: /prpd/bucket_pose and /prpd/rock_in_bucket say it is on the fork, out of
+view) or a kept one (``occluded``, ``lost``).
 
 Colour and depth are paired by stamp (realsense stamps the aligned depth with the colour frame's time);
 camera_info supplies the intrinsics; ``camera_in_tray`` (7 numbers) the extrinsics. The maths is in
 prpd_core.ros.rock_detector, the judgement over time in prpd_core.ros.rock_tracker: when the rock is
-partly hidden (by the bucket, by soil) or not found, the last good estimate is re-published with the new
+under the tines or not found (and not on the fork), the last good estimate is re-published with the new
 image's stamp, flagged ``occluded`` or ``lost``, for up to ``hold_last_s`` seconds after the last good
 frame (node clock; < 0: without limit), after which nothing is published and the policy node holds on the
 stale input. An episode start on /prpd/episode forgets the rock."""
@@ -12,18 +14,19 @@ stale input. An episode start on /prpd/episode forgets the rock."""
 from __future__ import annotations
 
 import json
+import math
 
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
-from std_msgs.msg import String
+from std_msgs.msg import Bool, String
 
 from prpd_core.errors import PrpdError
 from prpd_core.ros import msgs
 from prpd_core.ros.node_utils import declare, run
 from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY, RockDetector
-from prpd_core.ros.rock_tracker import OK, RockTracker
+from prpd_core.ros.rock_tracker import CARRIED, EDGE, OK, RockTracker
 from prpd_core.ros.topics import EVENT_QOS, TOPICS
 
 
@@ -61,8 +64,10 @@ class RockDetectorNode(Node):
         self.K = None
         self.color = None
         self.depth = None
-        self.counts = {"ok": 0, "occluded": 0, "lost": 0}
+        self.counts = {"ok": 0, "carried": 0, "edge": 0, "occluded": 0, "lost": 0}
         self.last_good_t: float | None = None
+        self.bucket_pose = None
+        self.in_bucket = False
         self.pub = self.create_publisher(PoseStamped, TOPICS["rock_pose"], 10)
         self.pub_state = self.create_publisher(String, TOPICS["rock_detection"], 10)
         # Best effort matches realsense2_camera's reliable (SYSTEM_DEFAULT) images as well as a best-effort one.
@@ -70,6 +75,17 @@ class RockDetectorNode(Node):
         self.create_subscription(Image, TOPICS["color_image"], self.on_color, qos_profile_sensor_data)
         self.create_subscription(Image, TOPICS["depth_image"], self.on_depth, qos_profile_sensor_data)
         self.create_subscription(String, TOPICS["episode"], self.on_episode, EVENT_QOS)
+        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.create_subscription(PoseStamped, TOPICS["bucket_pose"], self.on_bucket, reliable)
+        self.create_subscription(Bool, TOPICS["rock_in_bucket"], self.on_flag, reliable)
+
+    def on_bucket(self, msg: PoseStamped) -> None:
+        pose = msgs.msg_pose4(msg)
+        if msg.header.frame_id == "tray" and all(map(math.isfinite, pose)):
+            self.bucket_pose = pose
+
+    def on_flag(self, msg: Bool) -> None:
+        self.in_bucket = bool(msg.data)
 
     def on_info(self, msg: CameraInfo) -> None:
         try:
@@ -109,12 +125,12 @@ class RockDetectorNode(Node):
             self.get_logger().warn(str(exc), throttle_duration_sec=5.0)
             return
         t = msgs.stamp_to_sec(color.header.stamp)
-        est = self.tracker.update(det)
+        est = self.tracker.update(det, self.bucket_pose, self.in_bucket)
         if est is None:
             self.get_logger().warn("no rock in view", throttle_duration_sec=2.0)
             return
         self.counts[est.state] += 1
-        if est.state == OK or self.last_good_t is None:
+        if est.state in (OK, CARRIED, EDGE) or self.last_good_t is None:
             self.last_good_t = t
         hold = float(self.p["hold_last_s"])
         if est.state != OK and hold >= 0 and t - self.last_good_t > hold:

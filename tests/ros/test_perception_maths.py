@@ -10,7 +10,7 @@ from prpd_core.errors import PrpdError
 from prpd_core.ros import geometry as g
 from prpd_core.ros.force_detector import ForceDetector
 from prpd_core.ros.rock_detector import RockDetection, RockDetector, cube_pitch
-from prpd_core.ros.rock_tracker import RockTracker
+from prpd_core.ros.rock_tracker import RockTracker, from_bucket_frame, in_bucket_frame
 from prpd_core.ros.synthetic_camera import render
 
 SLAB = (0.045, 0.03, 0.006)  # a flat rock: the visible top surface carries its pitch
@@ -87,18 +87,37 @@ def test_cube_pitch_from_face_normals_and_its_alias():
 
 
 def test_rock_tracker_keeps_the_last_good_estimate():
-    def det(x, area=400, occluded=0.0):
-        return RockDetection(x, 0.0, 0.03, 0.1, area, area, 0.9, occluded, area * 1e-5)
+    def det(x, area=400, occluded=0.0, at_edge=False):
+        return RockDetection(x, 0.0, 0.03, 0.1, area, area, 0.9, occluded, at_edge, area * 1e-5)
 
     tr = RockTracker()
     assert tr.update(None) is None
     assert tr.update(det(0.01)).state == "ok"
     covered = tr.update(det(0.04, occluded=0.4))
     assert covered.state == "occluded" and covered.pose[0] == 0.01
-    partly_in_view = tr.update(det(0.05, area=100))  # lifted out of the image: follows, not held
-    assert partly_in_view.state == "ok" and partly_in_view.pose[0] == 0.05
+    partly_in_view = tr.update(det(0.05, area=100, at_edge=True))  # cut by the image border: as seen
+    assert partly_in_view.state == "edge" and partly_in_view.pose[0] == 0.05
     lost = tr.update(None)
-    assert lost.state == "lost" and lost.pose[0] == 0.05
+    assert lost.state == "lost" and lost.pose[0] == 0.01
     assert tr.update(det(0.02)).pose[0] == 0.02 and tr.prior == 0.1
     tr.reset()
     assert tr.update(None) is None
+
+
+def test_rock_on_the_fork_is_carried_with_it_out_of_view():
+    """Seen on the fork, then lifted out of the image: the pose follows the measured bucket pose, curl
+    included; off the fork again, a lost rock is held where it was last."""
+    tr = RockTracker()
+    bucket = np.array([0.0, 0.0, 0.02, 0.0])
+    seen = RockDetection(0.06, 0.01, 0.05, 0.2, 400, 400, 0.9, 0.0, False, 4e-3)
+    assert tr.update(seen, bucket, in_bucket=True).state == "ok"
+    lifted = np.array([0.05, 0.02, 0.15, -0.4])  # forward, up, curled back
+    carried = tr.update(None, lifted, in_bucket=True)
+    assert carried.state == "carried"
+    rel_before = in_bucket_frame((0.06, 0.01, 0.05, 0.2), bucket)
+    assert np.allclose(in_bucket_frame(carried.pose, lifted), rel_before)
+    assert math.isclose(carried.pose[3], 0.2 - 0.4)
+    edge = RockDetection(0.3, 0.0, 0.2, 0.0, 50, 50, 0.9, 0.0, True, 1e-3)
+    assert tr.update(edge, lifted, in_bucket=True).state == "carried"  # a cut blob on the fork: carried
+    assert tr.update(None, lifted, in_bucket=False).state == "lost"
+    assert np.allclose(from_bucket_frame(in_bucket_frame((0.1, 0.2, 0.3, 0.4), lifted), lifted), (0.1, 0.2, 0.3, 0.4))

@@ -30,8 +30,28 @@ def test_missing_policy_is_one_line_error(tmp_path):
     assert proc.returncode == 2 and "nope.npz" in proc.stderr and "Traceback" not in proc.stderr
 
 
+def test_summary_table_and_plot(tmp_path):
+    from prpd_core.main_summary import Evaluation, plot_summary, success_table
+
+    evals = [Evaluation("reference", "processed", 30.0, [True, True, True, False], ["a", "b", "c", "d"]),
+             Evaluation("short run", "hardware", 50.0, [False, None], ["e", "f"])]
+    table = success_table(evals)
+    assert "3/4" in table and "0.75" in table and "[0.30, 0.95]" in table  # Wilson 95 % of 3 in 4
+    assert "0/1" in table
+    metrics = [{"resolution": 70.0, "success": 0.1 * i, "time_iteration_s": 10.0} for i in range(5)]
+    metrics += [{"resolution": 50.0, "success": 0.5, "time_iteration_s": 10.0}]
+    png = plot_summary(metrics, evals, tmp_path / "summary.png")
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_bad_chains_are_one_line_error(tmp_path):
+    proc = subprocess.run([*PRPD, "main", "--chains", "processed,wifi", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "wifi" in proc.stderr and "Traceback" not in proc.stderr
+
+
 @pytest.mark.slow
-def test_main_job_trains_then_records_one_bag_per_trial(tmp_path):
+def test_main_job_trains_then_evaluates_two_policies_in_both_chains(tmp_path):
     cfg = yaml.safe_load(resources.files("prpd_core.data").joinpath("main_job.yaml").read_text())
     cfg["env"]["num_envs"] = 8
     cfg["schedule"].update(ladder=[70, 60], middle_target=0.0, max_wall_s=40, max_iterations=3)
@@ -39,17 +59,21 @@ def test_main_job_trains_then_records_one_bag_per_trial(tmp_path):
     config = tmp_path / "tiny.yaml"
     config.write_text(yaml.safe_dump(cfg))
     out = tmp_path / "main"
-    proc = subprocess.run([*PRPD, "main", "--config", str(config), "--out", str(out), "--trials", "2"],
-                          capture_output=True, text=True, timeout=1200, env=os.environ.copy())
+    proc = subprocess.run([*PRPD, "main", "--config", str(config), "--out", str(out), "--trials", "1",
+                           "--resolution", "70"], capture_output=True, text=True, timeout=1800, env=os.environ.copy())
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     job = json.loads((out / "main_summary.json").read_text())
     assert job["training"]["iterations"] >= 1 and (out / "train" / "policy.npz").is_file()
-    bags = json.loads((Path(job["evaluation"]) / "summary.json").read_text())["bags"]
-    assert len(bags) == 2 and all(os.path.isdir(b) for b in bags)
-    assert "success" in proc.stdout and bags[0] in proc.stdout
+    assert [(r["policy"], r["chain"]) for r in job["results"]] == [
+        ("reference", "processed"), ("reference", "hardware"), ("short run", "processed"), ("short run", "hardware")]
+    assert all(r["completed"] == 1 for r in job["results"])
+    assert Path(job["plot"]).is_file() and "95 % interval" in proc.stdout
+    folder = Path(job["evaluation"])
+    bags = json.loads((folder / "short_run-processed" / "summary.json").read_text())["bags"]
+    assert len(bags) == 1 and os.path.isdir(bags[0]) and bags[0] in proc.stdout
     # The sim node simulated the fork the policy was trained on, and `prpd eval` can swap it.
     trained = load_policy(out / "train" / "policy.npz").metadata["config"]["env"]["params"]["bucket"]
-    summary = json.loads((Path(job["evaluation"]) / "summary.json").read_text())
+    summary = json.loads((folder / "short_run-processed" / "summary.json").read_text())
     assert summary["bucket"] == trained
     record = tmp_path / "narrow.json"
     proc = subprocess.run([*PRPD, "eval", "--policy", str(out / "train" / "policy.npz"), "--resolution", "70",

@@ -1,10 +1,9 @@
-# The embedded default of `prpd main` (`make run`): a short PRPD run on the 2-core CPU machine.
+# The embedded default of `prpd main` (`make run`): a short PRPD run on the 2-core CPU machine, then
+# the evaluation of this run's policy and the reference policy (policies/) through the ROS nodes.
 # Ladder 70 -> 50 (ΔR = 20), the two cheapest rungs of configs/prpd_cpu.yaml; 64 envs x 128 steps =
-# 8,192 samples per iteration, ~9 s at Δ70 on a quiet machine, so the 12-minute budget buys ~70
-# iterations (~0.6 M samples). That is far too few to learn the excavation (the full CPU run had not
-# left Δ70 after 1 M samples): expect ~0 % success and no shift; the job shows the pipeline end to end
-# (training, policy file, nodes, bags). `prpd train --config configs/prpd_cpu.yaml` is the full run, and
-# `prpd main --policy FILE` evaluates a trained policy instead.
+# 8,192 samples per iteration. The 7.5-minute budget buys about 60 iterations (~0.5 M samples): enough to
+# see the success rise at Δ70, not to learn the task (configs/prpd_cpu.yaml reaches its target after
+# 1.6 M samples, 90 minutes). The reference policy shows what the full run gives.
 seed: 0
 torch_threads: 1
 env:
@@ -20,7 +19,7 @@ schedule:
   middle_target: 0.3
   final_target: 0.95
   max_iterations: 200
-  max_wall_s: 720
+  max_wall_s: 450
 ppo:
   num_steps: 128
   num_epochs: 5

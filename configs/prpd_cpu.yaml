@@ -1,17 +1,14 @@
 # PRPD scaled for the 2-core CPU machine.
 #
-# Ladder choice: 70 -> 50 -> 30 (ΔR = 20 mm), finest Δ30. Measured simulator cost with 64 envs
-# (docs/benchmarks.md): 1.00 ms per sample at Δ70, 1.10 at Δ50, 3.54 at Δ30, 12 at Δ20 (Δ10: one
-# step of 64 envs takes ~8 s), so any rung finer than 30 would use a two-hour budget on its own. One
-# iteration is 64 envs x 128 steps = 8,192 samples: 9-13 s at Δ70, 11-13 s at Δ50, 35-50 s at Δ30.
-# PRPD's point is that most of the learning happens where samples are cheap: the 2026-12-14 run spent
-# 129 iterations at Δ70 (1.06 M samples, 33 min) before reaching the middle target (docs/prpd.md).
-# ΔR = 20 is coarser than the paper's 10 (the paper found 10 or less equally good, and coarse
-# intervals up to ~1.5x more samples), but each rung costs a fixed overhead of iterations to re-reach
-# the target, and three rungs fit the budget better than five.
-# Measured on the 160 mm fork (docs/prpd.md, sixth session): seed 1 reached the final target in 5,374 s
-# (Δ70 877 s, Δ50 293 s, Δ30 4,203 s; 1.65 M samples) and its policy scores 382/400 at Δ30 with the
-# paper's DR; seed 0 fell into a local optimum at Δ70 (levering the rock with a curled fork).
+# Ladder choice: 70 -> 50 -> 30 (ΔR = 20 mm), finest Δ30. Simulator cost per sample and the per-rung
+# ratios are in docs/benchmarks.md (`prpd sim bench`); one iteration is 64 envs x 128 steps = 8,192 samples.
+# PRPD's point is that most of the learning happens where samples are cheap. ΔR = 20 is coarser than the
+# paper's 10 (the paper found 10 or less equally good, and coarse intervals up to ~1.5x more samples), but
+# each rung costs a fixed overhead of iterations to re-reach the target, and three rungs fit the budget
+# better than five.
+# Seeds: this file's seed 0 falls into a local optimum at Δ70 (levering the rock with a curled fork);
+# `--seed 1` reached the final target in 5,374 s and is the reference policy (policies/prpd_cpu_seed1/,
+# its resolved config there). The seed stays 0 here so that the trap stays reproducible.
 # Middle target 0.9 (the paper's ablation: lower middle targets cost more samples later); final 0.95.
 # Reward: the simulator's default, the rock's rise above its start height floored at 0 (decisions.md).
 # Network: MLP (configs/prpd_cpu_lstm.yaml has the paper's recurrent network; its updates cost about the same).

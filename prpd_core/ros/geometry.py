@@ -56,11 +56,6 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     return q if q[3] >= 0 else -q
 
 
-def rot_x(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
-
-
 def rot_y(a: float) -> np.ndarray:
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
@@ -109,10 +104,6 @@ def pose7_to_matrix(p: Sequence[float], name: str = "pose") -> np.ndarray:
     except PrpdError as exc:
         raise PrpdError(f"{name}: {exc}") from None
     return make_transform(R, vals[:3])
-
-
-def matrix_to_pose7(T: np.ndarray) -> list[float]:
-    return [*map(float, T[:3, 3]), *map(float, matrix_to_quat(T[:3, :3]))]
 
 
 def pose4_to_matrix(pose: Sequence[float]) -> np.ndarray:

@@ -62,10 +62,6 @@ class BucketKinematics:
         self._T_tray_dh = g.invert(self._T_dh_tray)
 
     # --- forward -------------------------------------------------------------------------------
-    def tool0_in_base(self, q: Sequence[float]) -> np.ndarray:
-        """4x4 pose of ``tool0`` in ``base_link``."""
-        return _BASE_LINK_TO_DH @ np.asarray(ur5e.forward_kinematics(*map(float, q)))
-
     def bucket_matrix(self, q: Sequence[float]) -> np.ndarray:
         """4x4 pose of the bucket frame in ``tray``."""
         return self._T_tray_dh @ np.asarray(ur5e.forward_kinematics(*map(float, q))) @ self._T_tool0_bucket

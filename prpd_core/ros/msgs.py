@@ -13,7 +13,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
-from prpd_core.camera_model import Intrinsics
+from prpd_core.camera_model import OPTICAL_FRAME_ID, Intrinsics
 from prpd_core.errors import PrpdError
 from prpd_core.ros import geometry as g
 from prpd_core.ros.joint_trajectory import Point
@@ -85,7 +85,7 @@ def event_msg(event: dict) -> String:
     return String(data=json.dumps(event, sort_keys=True))
 
 
-def rgb_image_msg(rgb: np.ndarray, stamp: Time, frame_id: str = "camera_color_optical_frame") -> Image:
+def rgb_image_msg(rgb: np.ndarray, stamp: Time, frame_id: str = OPTICAL_FRAME_ID) -> Image:
     msg = Image()
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     msg.height, msg.width = rgb.shape[:2]
@@ -94,7 +94,7 @@ def rgb_image_msg(rgb: np.ndarray, stamp: Time, frame_id: str = "camera_color_op
     return msg
 
 
-def depth_image_msg(depth_mm: np.ndarray, stamp: Time, frame_id: str = "camera_color_optical_frame") -> Image:
+def depth_image_msg(depth_mm: np.ndarray, stamp: Time, frame_id: str = OPTICAL_FRAME_ID) -> Image:
     msg = Image()
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     msg.height, msg.width = depth_mm.shape[:2]
@@ -119,7 +119,7 @@ def image_to_numpy(msg: Image) -> np.ndarray:
     raise PrpdError(f"unsupported image encoding '{msg.encoding}'")
 
 
-def camera_info_msg(K: Intrinsics, stamp: Time, frame_id: str = "camera_color_optical_frame") -> CameraInfo:
+def camera_info_msg(K: Intrinsics, stamp: Time, frame_id: str = OPTICAL_FRAME_ID) -> CameraInfo:
     msg = CameraInfo()
     msg.header.stamp, msg.header.frame_id = stamp, frame_id
     msg.width, msg.height = K.width, K.height

@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import torch
 
-from prpd_core.contract import ACTION_MAX, AGENT_DT, EPISODE_STEPS
+from prpd_core.contract import ACTION_MAX, AGENT_DT
 from prpd_core.errors import PrpdError
 
 ENVS = ("excavation",)
@@ -163,10 +163,6 @@ class SimSession:
             "obs": _rounded(obs),
         }
         return StepOutput(obs, truth, [event])
-
-    @property
-    def steps_left(self) -> int:
-        return EPISODE_STEPS - self.step_index
 
 
 def _row(x):

@@ -34,6 +34,7 @@ from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 
+from prpd_core.camera_model import OPTICAL_FRAME_ID
 from prpd_core.contract import AGENT_DT
 from prpd_core.errors import PrpdError
 from prpd_core.ros import msgs
@@ -315,7 +316,7 @@ class SimNode(Node):
     def publish_camera(self, obs: np.ndarray, stamp) -> None:
         """The scene with the rock where the observation puts it (DR applied), as the RealSense shows it."""
         rgb, depth = self.camera.render(self.session.env, obs)
-        frame = "camera_color_optical_frame"
+        frame = OPTICAL_FRAME_ID
         self.pub_info.publish(msgs.camera_info_msg(self.camera.intrinsics, stamp, frame))
         self.pub_depth.publish(msgs.depth_image_msg(depth, stamp, frame))
         self.pub_color.publish(msgs.rgb_image_msg(rgb, stamp, frame))

@@ -93,6 +93,11 @@ def test_bad_input_is_one_line_error(tmp_path):
     assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and "does not exist" in r.stderr
     r = run_cli(["eval", "--policy", "builtin:scripted", "--trials", "0", "--bags", str(tmp_path / "b")], timeout=60)
     assert r.returncode == 2 and "--trials" in r.stderr
+    r = run_cli(["eval", "--policy", "builtin:scripted", "--rehearse", "--bags", str(tmp_path / "b")], timeout=60)
+    assert r.returncode == 2 and "--rig" in r.stderr
+    r = run_cli(["eval", "--policy", "builtin:scripted", "--bag-images", "every:x", "--bags", str(tmp_path / "b")],
+                timeout=60)
+    assert r.returncode == 2 and "every:N" in r.stderr and not (tmp_path / "b").exists()
 
 
 def test_up_starts_and_stops_the_node_set(tmp_path):

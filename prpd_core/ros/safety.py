@@ -14,6 +14,10 @@ Rules (docs/ros.md "Safety"):
 - the target starts at the measured bucket pose at enable time, which must itself be inside the box
   (else enabling is refused), so no published target is ever outside the box or a step above the limit;
 - e-stop disables the filter until it is released and enabled again.
+
+Arming (``/prpd/enable``): ``arm()`` drops the stored inputs (they may belong to the previous episode) and
+waits; the next accepted bucket pose enables the filter from that pose (``bucket_arrived()``); ``disarm()``
+and the e-stop end it. ``StepPacer`` is the timer mode's pacing under the UR speed scaling.
 """
 
 from __future__ import annotations
@@ -72,6 +76,8 @@ class SafetyFilter:
         self.stamps: dict[str, float] = {}
         self.target: np.ndarray | None = None
         self.enabled = False
+        self.armed = False
+        """Waiting for (or running since) a fresh bucket pose after /prpd/enable."""
         self.estop = False
         self.rejected: Counter[str] = Counter()
         """Rejected inputs by cause: frame, not_finite, bounds, future."""
@@ -138,10 +144,40 @@ class SafetyFilter:
         self.enabled = True
         return True, "enabled"
 
-    def set_estop(self, on: bool) -> None:
+    def arm(self) -> tuple[bool, str]:
+        """/prpd/enable true: forget the stored inputs and start at the next accepted bucket pose."""
+        if self.estop:
+            return False, "e-stop is active"
+        last = self.values.get(BUCKET)
+        if last is not None and not self.cfg.workspace.contains(last, tol=1e-4):
+            return False, f"bucket pose {np.round(last, 3).tolist()} is outside the workspace box"
+        self.enable(False)
+        self.values.clear()
+        self.stamps.clear()
+        self.armed = True
+        return True, "armed: starts at the next bucket pose"
+
+    def disarm(self) -> None:
+        """/prpd/enable false."""
+        self.armed = False
+        self.enable(False)
+
+    def bucket_arrived(self) -> tuple[bool, str] | None:
+        """After an accepted bucket pose: enable if armed and not yet enabled; (ok, message) then, else None."""
+        if not self.armed or self.enabled:
+            return None
+        ok, message = self.enable(True)
+        if not ok:
+            self.armed = False
+        return ok, message
+
+    def set_estop(self, on: bool) -> bool:
+        """Set or release the e-stop; True when this call raised it (it disarms and disables)."""
+        raised = bool(on) and not self.estop
         self.estop = bool(on)
         if self.estop:
-            self.enabled, self.target = False, None
+            self.enabled, self.target, self.armed = False, None, False
+        return raised
 
     def observation(self) -> np.ndarray | None:
         """The contract observation from the latest accepted inputs, or None if one is missing."""
@@ -194,3 +230,38 @@ class SafetyFilter:
             return None
         self.target = new
         return new.copy()
+
+
+class StepPacer:
+    """Timer-mode pacing under the UR driver's speed scaling (percent): at a scaling s the scaled controller
+    runs a move of ``agent_dt`` in ``agent_dt / s``, so each timer tick adds s to the step's progress and a
+    new target is due when a whole step has accumulated; at 0 % (a paused program) nothing is due.
+    ``required``: nothing is due before the first scaling has arrived (the rig)."""
+
+    def __init__(self, required: bool = False) -> None:
+        self.required = required
+        self.scaling: float | None = None
+        self.progress = 1.0
+
+    def set_scaling(self, percent: float) -> str | None:
+        """The broadcaster's value; the reason when it is refused."""
+        if not math.isfinite(percent):
+            return "speed scaling not finite"
+        self.scaling = min(max(percent / 100.0, 0.0), 1.0)
+        return None
+
+    def reset(self) -> None:
+        """A new episode: the first target is due at once."""
+        self.progress = 1.0
+
+    def due(self) -> tuple[bool, str | None]:
+        """(act now, why it holds when that is worth saying) for one timer tick."""
+        if self.scaling is None:
+            return (False, "no speed scaling received yet") if self.required else (True, None)
+        if self.scaling <= 0.0:
+            return False, "speed scaling is 0 % (program paused)"
+        self.progress += self.scaling
+        if self.progress < 1.0 - 1e-9:
+            return False, None
+        self.progress = 0.0
+        return True, None

@@ -35,7 +35,7 @@ from prpd_core.contract import ACTION_MAX, AGENT_DT
 from prpd_core.errors import PrpdError
 from prpd_core.ros import msgs, policies
 from prpd_core.ros.node_utils import declare, run
-from prpd_core.ros.safety import BUCKET, SafetyConfig, SafetyFilter
+from prpd_core.ros.safety import BUCKET, SafetyConfig, SafetyFilter, StepPacer
 from prpd_core.ros.topics import LATCHED_QOS, TOPICS
 
 
@@ -92,16 +92,13 @@ class PolicyNode(Node):
             )
         )
         self.on_input = p["trigger"] == "on_input"
-        self.armed = bool(p["enabled"])
+        self.safety.armed = bool(p["enabled"])
         self.flag_fresh = False
         self.last_acted = -math.inf
         self.last_reason = ""
         self.steps = 0
         self.program_running: bool | None = None
-        self.speed_scaling: float | None = None
-        """The UR speed scaling as a fraction (None: no message yet)."""
-        self.step_progress = 1.0
-        """Timer mode: the fraction of an agent step the scaled controller has executed since the last act."""
+        self.pacer = StepPacer(required=bool(p["require_speed_scaling"]))
         self.latency_ms: list[float] = []  # input callback entry -> target published (on_input)
         self.t_input = time.perf_counter()
 
@@ -157,57 +154,36 @@ class PolicyNode(Node):
             msgs.stamp_to_sec(msg.header.stamp), msg.header.frame_id, msgs.msg_pose4(msg), now=self.now()
         )
         self.report_reject(why)
-        if why is None and self.armed and not self.safety.enabled:
-            ok, message = self.safety.enable(True)
-            self.status("enabled" if ok else "refused", message)
-            if not ok:
-                self.armed = False
+        enabled = self.safety.bucket_arrived() if why is None else None
+        if enabled is not None:
+            self.status("enabled" if enabled[0] else "refused", enabled[1])
         self.maybe_act()
 
     def on_speed_scaling(self, msg: Float64) -> None:
-        value = float(msg.data)
-        if not math.isfinite(value):
-            self.status("rejected", "speed scaling not finite")
-            return
-        self.speed_scaling = min(max(value / 100.0, 0.0), 1.0)
+        self.report_reject(self.pacer.set_scaling(float(msg.data)))
 
     def on_program_running(self, msg: Bool) -> None:
         self.program_running = bool(msg.data)
 
     def on_estop(self, msg: Bool) -> None:
         with self.step_lock:
-            raised = msg.data and not self.safety.estop
-            self.safety.set_estop(bool(msg.data))
+            raised = self.safety.set_estop(bool(msg.data))
         if raised:
-            self.armed = False
             self.status("estop", "e-stop: holding, re-enable after release")
 
     def on_enable(self, request, response):
         if not request.data:
-            self.armed = False
-            self.safety.enable(False)
+            self.safety.disarm()
             response.success, response.message = True, "disabled"
             self.status("disabled", "disabled by /prpd/enable")
             return response
-        if self.safety.estop:
-            response.success, response.message = False, "e-stop is active"
-            return response
-        last = self.safety.values.get(BUCKET)
-        if last is not None and not self.safety.cfg.workspace.contains(last, tol=1e-4):
-            response.success = False
-            response.message = f"bucket pose {np.round(last, 3).tolist()} is outside the workspace box"
-            return response
-        # Start from fresh inputs only: what is stored may belong to the previous episode.
-        self.safety.enable(False)
-        self.safety.values.clear()
-        self.safety.stamps.clear()
-        self.flag_fresh = False
-        self.last_acted = -math.inf
-        self.policy.reset()
-        self.step_progress = 1.0
-        self.armed = True
-        response.success, response.message = True, "armed: starts at the next bucket pose"
-        self.status("armed", response.message)
+        response.success, response.message = self.safety.arm()
+        if response.success:
+            self.flag_fresh = False
+            self.last_acted = -math.inf
+            self.policy.reset()
+            self.pacer.reset()
+            self.status("armed", response.message)
         return response
 
     # --- the step ----------------------------------------------------------------------------------
@@ -224,29 +200,16 @@ class PolicyNode(Node):
         ):
             self.act()
 
-    def scaled_step_due(self) -> bool:
-        """Timer mode under speed scaling: whether the controller has finished the last step (see the module
-        docstring); holds (with a status) at 0 % or while a required scaling has not arrived."""
-        if self.speed_scaling is None:
-            if self.p["require_speed_scaling"]:
-                self.status("hold", f"holding: no speed scaling on {self.p['speed_scaling_topic']} yet")
-                return False
-            return True
-        if self.speed_scaling <= 0.0:
-            self.status("hold", "holding: speed scaling is 0 % (program paused)")
-            return False
-        self.step_progress += self.speed_scaling
-        if self.step_progress < 1.0 - 1e-9:
-            return False
-        self.step_progress = 0.0
-        return True
-
     def act(self) -> None:
         if self.p["require_program_running"] and self.safety.enabled and not self.program_running:
             self.status("hold", "holding: the robot program is not running (ur_robot_driver)")
             return
-        if not self.on_input and self.safety.enabled and not self.scaled_step_due():
-            return
+        if not self.on_input and self.safety.enabled:
+            due, why = self.pacer.due()
+            if why is not None:
+                self.status("hold", f"holding: {why}")
+            if not due:
+                return
         now = self.now()
         if self.on_input:  # lockstep: the observation's own time is "now"
             now = max(now, self.safety.stamps.get(BUCKET, now))

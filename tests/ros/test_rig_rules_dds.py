@@ -69,7 +69,7 @@ def test_policy_node_stretches_its_step_under_speed_scaling(ros):
 
     def rate(scaling: float, seconds: float = 1.0) -> float:
         pubs["speed_scaling"].publish(Float64(data=scaling))
-        assert wait_for(lambda: node.speed_scaling == scaling / 100.0)
+        assert wait_for(lambda: node.pacer.scaling == scaling / 100.0)
         n0, t0 = len(targets), time.monotonic()
         while time.monotonic() - t0 < seconds:
             feed()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from prpd_core.contract import ACTION_MAX, WORKSPACE
-from prpd_core.ros.safety import SafetyConfig, SafetyFilter
+from prpd_core.ros.safety import SafetyConfig, SafetyFilter, StepPacer
 
 AMAX = ACTION_MAX.astype(float) + 1e-9
 
@@ -138,3 +138,38 @@ def test_future_stamps_are_refused_and_counted(integrate_from):
         assert np.array_equal(d.target, target0)
     # within the tolerance is accepted (a sensor clock a little ahead of the node's)
     assert sf.set_bucket(10.03, "tray", np.array([0.0, 0.0, 0.1, 0.0]), now=10.0) is None
+
+
+def test_arming_state_machine_without_dds():
+    """/prpd/enable arms (inputs dropped), the next accepted bucket pose enables, the e-stop disarms and
+    latches, a bucket outside the box refuses."""
+    sf = SafetyFilter()
+    fed(sf, 0.0)
+    ok, msg = sf.arm()
+    assert ok and sf.armed and not sf.enabled and sf.values == {}  # old inputs are forgotten
+    fed(sf, 0.1, bucket=(0.01, 0.0, 0.1, 0.0))
+    assert sf.bucket_arrived() == (True, "enabled") and sf.bucket_arrived() is None  # enabled once
+    assert sf.enabled and np.allclose(sf.target, [0.01, 0.0, 0.1, 0.0])  # from the fresh pose
+    assert sf.set_estop(True) and not sf.set_estop(True)  # raised once
+    assert not sf.armed and not sf.enabled and sf.arm() == (False, "e-stop is active")
+    sf.set_estop(False)
+    sf.set_bucket(1.0, "tray", np.array([0.3, 0.0, 0.1, 0.0]), now=1.0)  # outside the box, within the margin
+    ok, msg = sf.arm()
+    assert not ok and "outside" in msg
+    sf.disarm()
+    assert not sf.armed and not sf.enabled
+
+
+def test_step_pacer_follows_the_speed_scaling():
+    pacer = StepPacer(required=True)
+    assert pacer.due() == (False, "no speed scaling received yet")
+    assert pacer.set_scaling(math.nan) is not None
+    pacer.set_scaling(100.0)
+    assert all(pacer.due()[0] for _ in range(5))
+    pacer.set_scaling(25.0)
+    pacer.reset()
+    acts = [pacer.due()[0] for _ in range(13)]
+    assert acts == [True, False, False, False, True, False, False, False, True, False, False, False, True]
+    pacer.set_scaling(0.0)
+    assert pacer.due() == (False, "speed scaling is 0 % (program paused)")
+    assert StepPacer().due() == (True, None)  # not required: full speed until told otherwise

@@ -16,11 +16,11 @@ import torch
 from prpd_core.contract import ACTION_MAX, AGENT_DT, EPISODE_STEPS, NUM_ACTIONS, NUM_OBS, WORKSPACE
 from prpd_core.errors import PrpdError
 from prpd_core.sim import task
+from prpd_core.sim.backend import BACKENDS, make_backend
 from prpd_core.sim.randomization import EpisodeParams, check_profile, sample_episode
 from prpd_core.sim.scene import BucketGeometry, Scene, check_resolution_mm, generate_scene
 from prpd_core.values import is_count, is_number
 
-BACKENDS = ("newton", "pybullet")
 log = logging.getLogger(__name__)
 
 
@@ -62,7 +62,11 @@ class EnvConfig:
             if not (is_number(value) and 0.0 <= value <= high):
                 raise PrpdError(f"{name} must be a number in [0, {high:g}], got {value!r}")
         BucketGeometry.from_params(self.bucket)
-        check_device(self.device)
+        if self.backend == "pybullet":
+            if self.device != "cpu":
+                raise PrpdError(f"the pybullet backend runs on the CPU only, not on {self.device!r}")
+        else:
+            check_device(self.device)
         return self
 
 
@@ -90,17 +94,6 @@ def checked_actions(actions: torch.Tensor | np.ndarray, num_envs: int) -> np.nda
         bad = int(np.argwhere(~np.isfinite(a))[0, 0])
         raise PrpdError(f"non-finite action for environment {bad}: {a[bad].tolist()}")
     return a
-
-
-def make_backend(name: str, device: str, resolution_mm: float, bucket: BucketGeometry):
-    """The physics backend called ``name`` with its settings for Δ and the fork ``bucket``."""
-    if name == "newton":
-        from prpd_core.sim.newton_backend import NewtonBackend, settings_for
-
-        return NewtonBackend(device=device, settings=settings_for(resolution_mm), bucket=bucket)
-    from prpd_core.sim.pybullet_backend import PybulletBackend
-
-    return PybulletBackend(resolution_mm=resolution_mm, bucket=bucket)
 
 
 class ExcavationVecEnv:
@@ -177,9 +170,7 @@ class ExcavationVecEnv:
 
     def close(self) -> None:
         """Release the backend (worker processes, if any)."""
-        close = getattr(self.backend, "close", None)
-        if close is not None:
-            close()
+        self.backend.close()
 
     def _note_lost_rocks(self, rock_pos: np.ndarray) -> None:
         """Flag and log (once per episode) environments whose rock fell below the tray floor and the table."""
@@ -220,6 +211,6 @@ class ExcavationVecEnv:
             "particles_per_env": [len(s.soil_positions) for s in self.scenes],
             "rock_cubes_per_env": [len(s.rock_cube_offsets) for s in self.scenes],
             "agent_dt": AGENT_DT,
-            "backend_settings": asdict(self.backend.settings) if hasattr(self.backend, "settings") else {},
+            "backend_settings": asdict(self.backend.settings),
         }
 

@@ -17,14 +17,13 @@ from newton import ParticleFlags
 
 from prpd_core.errors import PrpdError
 from prpd_core.progress import quiet_warp
+from prpd_core.sim.backend import BUCKET_LOAD_LIMIT
 from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_THICKNESS, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
 quiet_warp()  # before Warp initialises: its banner and kernel-load lines only with prpd --verbose
 
 WORLD_SPACING = 1.0
 """Distance between neighbouring worlds [m] (far beyond any particle or bucket reach)."""
-BUCKET_LOAD_LIMIT = 30.0
-"""Contact load [N] per axis above which the arm's torque limit holds the bucket back (x DR torque weight)."""
 HASH_GRID_MAX_CELLS = 128**3
 """Newton's default particle hash grid (128³ cells), cleared at every substep: the most cells we allow."""
 PARTICLE_REGION = 0.35
@@ -319,13 +318,13 @@ class NewtonBackend:
 
     name = "newton"
 
-    def __init__(self, device: str = "cpu", settings: SolverSettings | None = None,
-                 bucket: BucketGeometry | None = None):
+    def __init__(self, device: str = "cpu", resolution_mm: float = 50.0, bucket: BucketGeometry | None = None,
+                 settings: SolverSettings | None = None):
         import newton
 
         self._newton = newton
         self.device = device
-        self.settings = settings or SolverSettings()
+        self.settings = settings or settings_for(float(resolution_mm))
         self.bucket = bucket or BucketGeometry()
         self.num_envs = 0
 
@@ -616,3 +615,11 @@ class NewtonBackend:
         if not self.model.particle_count:
             return np.zeros((0, 3))
         return self.state_0.particle_qd.numpy().copy()
+
+    def close(self) -> None:
+        """Let go of the model, its states, the solver and its recorded graph (Warp frees their arrays when
+        the last reference goes); ``build`` makes new ones."""
+        self.model = self.state_0 = self.state_1 = self.solver = self.contacts = self.pipeline = None
+        self.control = None
+        self._graphs = {}
+        self.num_envs = 0

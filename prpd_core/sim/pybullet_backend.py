@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from prpd_core.errors import PrpdError
+from prpd_core.sim.backend import BUCKET_LOAD_LIMIT
 from prpd_core.sim.pybullet_world import ExcavationWorld, PybulletSettings
 from prpd_core.sim.scene import BucketGeometry, Scene
 
@@ -33,8 +34,6 @@ __all__ = ["PybulletBackend", "PybulletSettings", "settings_for"]
 
 def settings_for(resolution_mm: float) -> PybulletSettings:
     """Solver settings used at resolution Δ (mm): finer soil needs more solver iterations."""
-    from prpd_core.sim.newton_backend import BUCKET_LOAD_LIMIT  # one torque-limit constant for both engines
-
     return PybulletSettings(solver_iterations=10 if resolution_mm >= 40 else 20, bucket_load_limit=BUCKET_LOAD_LIMIT)
 
 
@@ -103,8 +102,10 @@ class PybulletBackend:
 
     name = "pybullet"
 
-    def __init__(self, resolution_mm: float = 50.0, workers: int | None = None,
-                 settings: PybulletSettings | None = None, bucket: BucketGeometry | None = None):
+    def __init__(self, device: str = "cpu", resolution_mm: float = 50.0, bucket: BucketGeometry | None = None,
+                 settings: PybulletSettings | None = None, workers: int | None = None):
+        if device != "cpu":
+            raise PrpdError(f"the pybullet backend runs on the CPU only, not on {device!r}")
         self.settings = settings or settings_for(float(resolution_mm))
         self.bucket = bucket or BucketGeometry()
         self.max_workers = max(1, int(workers if workers is not None else min(2, os.cpu_count() or 1)))

@@ -41,7 +41,7 @@ class PybulletSettings:
     lets the bucket trail its command by ~4 substeps of motion, 3 mm at full speed)."""
     bucket_load_limit: float = 30.0
     """Rock load [N] per axis above which the arm's torque limit holds the bucket back (x DR torque weight);
-    the backend sets it to the Newton backend's ``BUCKET_LOAD_LIMIT``."""
+    the backend sets it to ``prpd_core.sim.backend.BUCKET_LOAD_LIMIT``, shared with Newton."""
     restitution: float = 0.0
     settle_time: float = 0.3
     """Simulated seconds the freshly built soil and rock settle under gravity before being put to sleep, so

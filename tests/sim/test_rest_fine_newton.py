@@ -44,9 +44,9 @@ def test_every_rock_cube_is_inside_the_walls_and_carried_from_below(res):
 
 def _sink_mm(res: float, scenes: list[Scene], steps: int) -> np.ndarray:
     pytest.importorskip("warp")
-    from prpd_core.sim.newton_backend import NewtonBackend, settings_for
+    from prpd_core.sim.newton_backend import NewtonBackend
 
-    backend = NewtonBackend(settings=settings_for(res))
+    backend = NewtonBackend(resolution_mm=res)
     backend.build(scenes)
     z0 = backend.rock_pose()[0][:, 2].copy()
     for _ in range(steps):

@@ -121,7 +121,7 @@ def main() -> int:
     args = ap.parse_args()
 
     from prpd_core.rl.evaluate import wilson_interval
-    from prpd_core.ros.trial_runner import run_eval
+    from prpd_core.ros.trial_runner import EvalSettings, run_eval
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -145,8 +145,8 @@ def main() -> int:
     ok = True
     for chain in args.chains.split(","):
         t0 = time.monotonic()
-        s = run_eval(args.policy, args.resolution, args.episodes, out / f"bags_{chain}", chain=chain,
-                     dr_profile=args.dr_profile, seed=args.seed)
+        s = run_eval(EvalSettings(args.policy, args.resolution, args.episodes, out / f"bags_{chain}", chain=chain,
+                                  dr_profile=args.dr_profile, seed=args.seed))
         lo, hi = wilson_interval(s["successes"], s["completed"])
         rate = s["successes"] / max(1, s["completed"])
         diff = round(100 * (rate - result["batched"]["rate"]), 9)  # 2/40 is 5 points, not 5.000000000000004

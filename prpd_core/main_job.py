@@ -110,7 +110,7 @@ def cmd_main(args: argparse.Namespace) -> int:
     from prpd_core.main_summary import Evaluation, plot_summary, success_table
     from prpd_core.rl.metrics import read_metrics
     from prpd_core.rl.provenance import versions
-    from prpd_core.ros.trial_runner import run_eval
+    from prpd_core.ros.trial_runner import EvalSettings, run_eval
 
     if args.trials < 1:
         raise PrpdError(f"--trials must be at least 1, got {args.trials}")
@@ -150,8 +150,8 @@ def cmd_main(args: argparse.Namespace) -> int:
             bags = folder / f"{name.replace(' ', '_').strip('-')}-{chain}"
             print(f"[main] {name} policy ({path}) through the {chain} chain: {args.trials} trials at "
                   f"Δ {resolution:g} mm, DR {args.dr}; bags -> {bags}", flush=True)
-            summary = run_eval(str(path.resolve()), resolution, args.trials, bags, chain=chain,
-                               dr_profile=args.dr, seed=seed, log=print)
+            summary = run_eval(EvalSettings(str(path.resolve()), resolution, args.trials, bags, chain=chain,
+                                            dr_profile=args.dr, seed=seed))
             evals.append(Evaluation(name, chain, resolution, [r["success"] for r in summary["results"]],
                                     summary["bags"]))
     table = success_table(evals)

@@ -118,19 +118,21 @@ def cmd_eval(args: argparse.Namespace) -> int:
         run_rig_protocol(files, bags=args.bags, rock=args.rock, params=args.params, prompt=answer,
                          bag_images=args.bag_images, **kind)
         return 0
-    from prpd_core.ros.trial_runner import run_eval
+    from prpd_core.ros.trial_runner import EvalSettings, run_eval
 
     summary = run_eval(
-        _policy_arg(args.policy),
-        args.resolution,
-        args.trials,
-        args.bags,
-        chain=args.chain,
-        dr_profile=args.dr_profile,
-        seed=args.seed,
-        params=args.params,
-        mode=args.mode,
-        bag_images=args.bag_images,
+        EvalSettings(
+            _policy_arg(args.policy),
+            args.resolution,
+            args.trials,
+            args.bags,
+            chain=args.chain,
+            dr_profile=args.dr_profile,
+            seed=args.seed,
+            params=args.params,
+            mode=args.mode,
+            bag_images=args.bag_images,
+        )
     )
     print(f"summary: {Path(args.bags) / 'summary.json'}, {Path(args.bags) / 'summary.csv'}")
     return 0 if summary["completed"] == summary["trials"] else 1

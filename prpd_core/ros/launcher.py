@@ -14,6 +14,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -176,7 +177,11 @@ def up(
     specs = node_set(kind, overrides)
     params_file = write_params(specs, run_dir / "params.yaml", load_params_file(params))
     group = ProcessGroup(specs, params_file, run_dir / "logs")
-    previous = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
+    with sigterm_as_interrupt():
+        return _keep_up(group, specs, params_file, run_dir, duration, log)
+
+
+def _keep_up(group: ProcessGroup, specs, params_file: Path, run_dir: Path, duration: float | None, log) -> int:
     rc = 0
     try:
         group.start()
@@ -197,10 +202,32 @@ def up(
         log("stopping")
     finally:
         codes = group.stop()
-        signal.signal(signal.SIGTERM, previous)
         log("stopped: " + ", ".join(f"{n} rc={c}" for n, c in codes.items()))
     return rc
 
 
 def _raise_keyboard_interrupt(signum, frame):
     raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """Within the block SIGTERM raises KeyboardInterrupt, as Ctrl-C does (main thread only; elsewhere the
+    handler cannot be set and the block runs unchanged)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def claim_bag_folder(bags: str | Path) -> Path:
+    """The bag folder, created; PrpdError if it already holds trials (bags are never overwritten)."""
+    bags = Path(bags)
+    if bags.exists() and any(bags.glob("trial_*")):
+        raise PrpdError(f"bag folder '{bags}' already holds trials; choose an empty --bags folder")
+    bags.mkdir(parents=True, exist_ok=True)
+    return bags

@@ -11,7 +11,6 @@ publishes the end event and closes the bag. E-stop, Ctrl-C and node crashes clos
 from __future__ import annotations
 
 import math
-import signal
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -30,7 +29,6 @@ from prpd_core.ros.trial_runner import (
     TrialAbortError,
     TrialResult,
     _Ros,
-    _sigterm_to_interrupt,
     _summarise,
     format_table,
 )
@@ -87,15 +85,12 @@ def run_rig_protocol(
     if len(policy_files) != 5:
         log(f"note: the paper's protocol uses 5 policies, got {len(policy_files)}")
     loaded = [policies.load(p) for p in policy_files]
-    bags = Path(bags)
-    if bags.exists() and any(bags.glob("trial_*")):
-        raise PrpdError(f"bag folder '{bags}' already holds trials; choose an empty --bags folder")
     if not WORKSPACE.contains(np.asarray(bucket_start)):
         raise PrpdError(f"bucket start {list(bucket_start)} is outside the workspace")
+    bags = launcher.claim_bag_folder(bags)
     topics = {**CONTRACT_TOPICS, **RIG_TOPICS}
     results: list[TrialResult] = []
     interrupted = False
-    previous = signal.signal(signal.SIGTERM, _sigterm_to_interrupt)
     ros = _Ros(topics, rig=True)
     node = ros.node
     meta = {
@@ -110,58 +105,58 @@ def run_rig_protocol(
         "policy_sha256": ",".join(p.sha256[:12] for p in loaded),
         "bag_images": bag_images,
     }
-    try:
-        for k, (pfile, pol) in enumerate(zip(policy_files, loaded, strict=True)):
-            ov = {name: dict(v) for name, v in (overrides or {}).items()}
-            ov.setdefault("policy", {}).update({"policy": pfile, "trigger": "timer", "enabled": False})
-            specs = launcher.node_set(node_kind, ov)
-            pfile_yaml = launcher.write_params(
-                specs, bags / f"params_policy{k}.yaml", launcher.load_params_file(params)
-            )
-            group = launcher.ProcessGroup(specs, pfile_yaml, bags / f"logs_policy{k}").start()
+    with launcher.sigterm_as_interrupt():  # SIGTERM closes the open bag as Ctrl-C does
+        try:
+            for k, (pfile, pol) in enumerate(zip(policy_files, loaded, strict=True)):
+                ov = {name: dict(v) for name, v in (overrides or {}).items()}
+                ov.setdefault("policy", {}).update({"policy": pfile, "trigger": "timer", "enabled": False})
+                specs = launcher.node_set(node_kind, ov)
+                pfile_yaml = launcher.write_params(
+                    specs, bags / f"params_policy{k}.yaml", launcher.load_params_file(params)
+                )
+                group = launcher.ProcessGroup(specs, pfile_yaml, bags / f"logs_policy{k}").start()
 
-            def alive(group=group) -> None:
-                dead = group.crashed()
-                if dead:
-                    raise TrialAbortError(f"node crash: {dead[0][0]} exited with {dead[0][1]}")
+                def alive(group=group) -> None:
+                    dead = group.crashed()
+                    if dead:
+                        raise TrialAbortError(f"node crash: {dead[0][0]} exited with {dead[0][1]}")
 
-            try:
-                node.wait_service(node.enable_client, 120.0, alive)
-                for angle, rx, ry in rock_positions(bucket_start):
-                    i = len(results)
-                    results.append(
-                        _rig_trial(
-                            node,
-                            i,
-                            k,
-                            pfile,
-                            pol.sha256,
-                            angle,
-                            rx,
-                            ry,
-                            rock,
-                            bags,
-                            bucket_start,
-                            steps,
-                            agent_dt,
-                            prompt,
-                            log,
-                            alive,
-                            bag_images,
+                try:
+                    node.wait_service(node.enable_client, 120.0, alive)
+                    for angle, rx, ry in rock_positions(bucket_start):
+                        i = len(results)
+                        results.append(
+                            _rig_trial(
+                                node,
+                                i,
+                                k,
+                                pfile,
+                                pol.sha256,
+                                angle,
+                                rx,
+                                ry,
+                                rock,
+                                bags,
+                                bucket_start,
+                                steps,
+                                agent_dt,
+                                prompt,
+                                log,
+                                alive,
+                                bag_images,
+                            )
                         )
-                    )
-            finally:
-                group.stop()
-    except KeyboardInterrupt:
-        interrupted = True
-        log("interrupted: the open bag is closed as partial")
-    finally:
-        rec = node.recorder
-        if rec is not None and not rec.closed:
-            rec.close(outcome="interrupted", partial=True)
-            results.append(TrialResult(len(results), -1, None, "interrupted", True, 0, 0.0, str(rec.path)))
-        ros.close()
-        signal.signal(signal.SIGTERM, previous)
+                finally:
+                    group.stop()
+        except KeyboardInterrupt:
+            interrupted = True
+            log("interrupted: the open bag is closed as partial")
+        finally:
+            rec = node.recorder
+            if rec is not None and not rec.closed:
+                rec.close(outcome="interrupted", partial=True)
+                results.append(TrialResult(len(results), -1, None, "interrupted", True, 0, 0.0, str(rec.path)))
+            ros.close()
     summary = _summarise(results, meta, bags, interrupted)
     log(format_table(summary))
     if interrupted:

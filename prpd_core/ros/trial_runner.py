@@ -13,7 +13,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import signal
 import threading
 import time
 from collections.abc import Callable
@@ -200,53 +199,57 @@ class _Ros:
         rclpy.try_shutdown(context=self.context)
 
 
-def _sigterm_to_interrupt(signum, frame):
-    raise KeyboardInterrupt
+@dataclass(frozen=True)
+class EvalSettings:
+    """What ``run_eval`` runs: ``policy`` (a policy file, or ``builtin:scripted`` / ``builtin:zero`` /
+    ``builtin:constant:...``) at ``resolution_mm`` for ``trials`` episodes, one bag each under ``bags``
+    (``bags/trial_000`` ...; the folder must not hold trials yet), through ``chain`` (``processed`` or
+    ``hardware``), with ``dr_profile`` (``nominal`` or ``paper``); ``seed`` is the sim node's environment
+    seed (trial i is its i-th episode); ``params`` a ROS 2 parameter YAML applied under these settings;
+    ``mode`` ``lockstep`` or ``realtime``; ``bag_images`` the image recording profile (``all``,
+    ``every:N``, ``none``)."""
+
+    policy: str
+    resolution_mm: float
+    trials: int
+    bags: str | Path
+    chain: str = "processed"
+    dr_profile: str = "nominal"
+    seed: int = 0
+    backend: str = "newton"
+    params: str | None = None
+    mode: str = "lockstep"
+    trial_timeout: float | None = None
+    startup_timeout: float = 900.0
+    bag_images: str = DEFAULT_BAG_IMAGES
+
+    def validated(self) -> EvalSettings:
+        """Self after checking every value (one-line PrpdError); nothing has started yet."""
+        if self.chain not in ("processed", "hardware"):
+            raise PrpdError(f"--chain must be processed or hardware, got '{self.chain}'")
+        if self.mode not in ("lockstep", "realtime"):
+            raise PrpdError(f"--mode must be lockstep or realtime, got '{self.mode}'")
+        if self.trials < 1:
+            raise PrpdError(f"--trials must be at least 1, got {self.trials}")
+        if not (math.isfinite(self.resolution_mm) and self.resolution_mm > 0):
+            raise PrpdError(f"--resolution must be a positive number of mm, got {self.resolution_mm}")
+        image_stride(self.bag_images)
+        return self
 
 
-def run_eval(
-    policy: str,
-    resolution_mm: float,
-    trials: int,
-    bags: str | Path,
-    chain: str = "processed",
-    dr_profile: str = "nominal",
-    seed: int = 0,
-    backend: str = "newton",
-    params: str | None = None,
-    mode: str = "lockstep",
-    trial_timeout: float | None = None,
-    startup_timeout: float = 900.0,
-    log: Callable[[str], None] = print,
-    bag_images: str = DEFAULT_BAG_IMAGES,
-) -> dict:
+def run_eval(settings: EvalSettings, log: Callable[[str], None] = print) -> dict:
     """Sim-in-the-loop trials through the nodes (what ``prpd ros eval`` runs); callable from Python.
-
-    ``policy``: a policy file path (or ``builtin:scripted`` / ``builtin:zero`` / ``builtin:constant:...``);
-    ``resolution_mm``: Δ of the simulator; ``trials``: episodes, one bag each under ``bags``
-    (``bags/trial_000`` ...; the folder must not hold trials yet); ``chain``: ``processed`` or ``hardware``;
-    ``dr_profile``: ``nominal`` or ``paper``; ``seed``: the sim node's environment seed (trial i is the
-    i-th episode of that seed); ``params``: a ROS 2 parameter YAML applied under these settings;
-    ``mode``: ``lockstep`` or ``realtime``; ``log``: where progress lines go; ``bag_images``: the image
-    recording profile (prpd_core.ros.bag_recorder: ``all``, ``every:N``, ``none``).
+    ``settings``: see ``EvalSettings``; ``log``: where progress lines go.
 
     Returns the summary (also written to ``bags/summary.json`` and ``bags/summary.csv``): the metadata,
     ``trials``, ``completed``, ``successes``, ``success_rate`` (over completed trials, None if none),
     ``interrupted``, ``bags`` (paths) and ``results`` (one dict per trial). Raises PrpdError for bad
     arguments or a node set that does not come up, KeyboardInterrupt after Ctrl-C / SIGTERM (the summary
     and the partial bag are written first). Signal handling is installed only on the main thread."""
-    if chain not in ("processed", "hardware"):
-        raise PrpdError(f"--chain must be processed or hardware, got '{chain}'")
-    if trials < 1:
-        raise PrpdError(f"--trials must be at least 1, got {trials}")
-    if not (math.isfinite(resolution_mm) and resolution_mm > 0):
-        raise PrpdError(f"--resolution must be a positive number of mm, got {resolution_mm}")
-    image_stride(bag_images)  # a malformed profile fails before any node starts
+    st = settings.validated()
+    policy, resolution_mm, trials, chain, mode = st.policy, st.resolution_mm, st.trials, st.chain, st.mode
     pol = policies.load(policy)  # fail early on a bad file, and for the hash
-    bags = Path(bags)
-    if bags.exists() and any(bags.glob("trial_*")):
-        raise PrpdError(f"bag folder '{bags}' already holds trials; choose an empty --bags folder")
-    bags.mkdir(parents=True, exist_ok=True)
+    bags = launcher.claim_bag_folder(st.bags)
     sim_time = mode == "lockstep"
     common = {"use_sim_time": True}
     bucket = policies.trained_bucket(pol)  # None: the sim node keeps its default fork
@@ -256,9 +259,9 @@ def run_eval(
     overrides = {
         "sim": {
             "resolution_mm": float(resolution_mm),
-            "dr_profile": dr_profile,
-            "backend": backend,
-            "seed": int(seed),
+            "dr_profile": st.dr_profile,
+            "backend": st.backend,
+            "seed": int(st.seed),
             "mode": mode,
             "chain": chain,
             **{f"bucket_{k}": v for k, v in (bucket or {}).items()},
@@ -276,71 +279,68 @@ def run_eval(
     kind = "sim" if chain == "processed" else "sim-hardware"
     wait_topics = [TOPICS[k] for k in ("episode", "rock_pose", "bucket_pose", "rock_in_bucket", "bucket_target")]
     specs = launcher.node_set(kind, overrides)
-    params_file = launcher.write_params(specs, bags / "params.yaml", launcher.load_params_file(params))
+    params_file = launcher.write_params(specs, bags / "params.yaml", launcher.load_params_file(st.params))
     topics = dict(CONTRACT_TOPICS)
     if chain == "hardware":
         topics.update(RIG_TOPICS)
-    timeout = trial_timeout or max(120.0, EPISODE_STEPS * 2.0)
+    timeout = st.trial_timeout or max(120.0, EPISODE_STEPS * 2.0)
     base_meta = {
         "policy": policy,
         "policy_sha256": pol.sha256,
         "resolution_mm": float(resolution_mm),
-        "dr_profile": dr_profile,
-        "seed": int(seed),
+        "dr_profile": st.dr_profile,
+        "seed": int(st.seed),
         "chain": chain,
         "mode": mode,
-        "backend": backend,
+        "backend": st.backend,
         "bucket": simulated,
         "agent_dt": AGENT_DT,
         "episode_steps": EPISODE_STEPS,
-        "bag_images": bag_images,
+        "bag_images": st.bag_images,
     }
     results: list[TrialResult] = []
     group = launcher.ProcessGroup(specs, params_file, bags / "logs")
-    main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _sigterm_to_interrupt) if main_thread else None
     ros = None
     interrupted = False
-    try:
-        group.start()
-        ros = _Ros(topics)
-        node = ros.node
-
-        def alive() -> None:
-            dead = group.crashed()
-            if dead:
-                name, code = dead[0]
-                raise TrialAbortError(f"node crash: {name} exited with {code}")
-
-        log(
-            f"nodes started ({', '.join(s.name for s in specs)}), logs in {bags / 'logs'}; "
-            f"waiting for the sim node (a first simulator run compiles kernels for minutes)"
-        )
+    with launcher.sigterm_as_interrupt():  # SIGTERM closes the open bag as Ctrl-C does
         try:
-            node.wait_service(node.reset_client, startup_timeout, alive)
-            node.wait_service(node.enable_client, 60.0, alive)
-            node.wait_matched(wait_topics, 60.0, alive)
-        except TrialAbortError as exc:
-            raise PrpdError(f"the node set did not come up: {exc}\n{_tails(group)}") from None
-        node.call(node.enable_client, SetBool.Request(data=False), 60.0, alive)
-        for i in range(trials):
-            res = _sim_trial(node, i, bags, base_meta, timeout, alive, log, results)
-            if res.outcome.startswith("node crash"):
-                log(_tails(group))
-                break
-    except KeyboardInterrupt:
-        interrupted = True
-        log("interrupted: closing the open bag as partial and stopping the nodes")
-    finally:
-        if ros is not None:
-            rec = ros.node.recorder
-            if rec is not None and not rec.closed:  # interrupted mid-trial
-                rec.close(outcome="interrupted", partial=True)
-                results.append(TrialResult(len(results), -1, None, "interrupted", True, 0, 0.0, str(rec.path)))
-            ros.close()
-        group.stop()
-        if main_thread:
-            signal.signal(signal.SIGTERM, previous)
+            group.start()
+            ros = _Ros(topics)
+            node = ros.node
+
+            def alive() -> None:
+                dead = group.crashed()
+                if dead:
+                    name, code = dead[0]
+                    raise TrialAbortError(f"node crash: {name} exited with {code}")
+
+            log(
+                f"nodes started ({', '.join(s.name for s in specs)}), logs in {bags / 'logs'}; "
+                f"waiting for the sim node (a first simulator run compiles kernels for minutes)"
+            )
+            try:
+                node.wait_service(node.reset_client, st.startup_timeout, alive)
+                node.wait_service(node.enable_client, 60.0, alive)
+                node.wait_matched(wait_topics, 60.0, alive)
+            except TrialAbortError as exc:
+                raise PrpdError(f"the node set did not come up: {exc}\n{_tails(group)}") from None
+            node.call(node.enable_client, SetBool.Request(data=False), 60.0, alive)
+            for i in range(trials):
+                res = _sim_trial(node, i, bags, base_meta, timeout, alive, log, results)
+                if res.outcome.startswith("node crash"):
+                    log(_tails(group))
+                    break
+        except KeyboardInterrupt:
+            interrupted = True
+            log("interrupted: closing the open bag as partial and stopping the nodes")
+        finally:
+            if ros is not None:
+                rec = ros.node.recorder
+                if rec is not None and not rec.closed:  # interrupted mid-trial
+                    rec.close(outcome="interrupted", partial=True)
+                    results.append(TrialResult(len(results), -1, None, "interrupted", True, 0, 0.0, str(rec.path)))
+                ros.close()
+            group.stop()
     summary = _summarise(results, base_meta, bags, interrupted)
     log(format_table(summary))
     if interrupted:

@@ -112,52 +112,16 @@ class SimNode(Node):
         if p["mode"] == "lockstep" and float(p["speed_scaling"]) != 100.0:
             raise PrpdError("speed_scaling below 100 % needs mode realtime (lockstep steps once per command)")
         self.p = p
-        self.hardware = p["chain"] == "hardware"
-        self.camera = None
-        if self.hardware and p["rock_source"] == "camera":
-            self.camera = CameraEmulator(
-                p["camera_renderer"],
-                p["camera_preset"],
-                p["camera_in_tray"],
-                depth_noise_mm=float(p["depth_noise_mm"]),
-                seed=int(p["seed"]),
-            )
         bucket = {name: p[f"bucket_{name}"] for name in BUCKET_DEFAULTS}
         env = make_env(p["env"], float(p["resolution_mm"]), p["dr_profile"], p["backend"], int(p["seed"]), bucket)
         self.session = SimSession(
             env, float(p["resolution_mm"]), p["dr_profile"], int(p["seed"]), float(p["agent_dt"])
         )
-        self.kin = BucketKinematics(p["tray_in_base"], p["tool_offset"])
-        self.rng = np.random.default_rng(int(p["seed"]) + 7)
-        self.q = None
-        self.trajectory: ScaledTrajectory | None = None
-        self.rejected_trajectories = 0
         self.latest_target: np.ndarray | None = None
         self.stepped_since_republish = False
-
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_clock = self.create_publisher(Clock, TOPICS["clock"], 10)
         self.pub_episode = self.create_publisher(String, TOPICS["episode"], EVENT_QOS)
-        if self.camera is None:  # otherwise the rock detector publishes it
-            self.pub_rock = self.create_publisher(PoseStamped, TOPICS["rock_pose"], reliable)
-        if not self.hardware:  # otherwise the force detector and the bucket-state node do
-            self.pub_flag = self.create_publisher(Bool, TOPICS["rock_in_bucket"], reliable)
-            self.pub_bucket = self.create_publisher(PoseStamped, TOPICS["bucket_pose"], reliable)
-        if self.hardware:
-            self.pub_joints = self.create_publisher(JointState, TOPICS["joint_states"], reliable)
-            self.pub_wrench = self.create_publisher(WrenchStamped, TOPICS["wrench"], reliable)
-            self.pub_scaling = self.create_publisher(Float64, TOPICS["speed_scaling"], 10)
-            self.pub_program = self.create_publisher(Bool, TOPICS["program_running"], LATCHED_QOS)
-            self.pub_program.publish(Bool(data=True))
-            if self.camera is not None:
-                self.pub_info = self.create_publisher(CameraInfo, TOPICS["color_info"], CAMERA_QOS)
-                self.pub_color = self.create_publisher(Image, TOPICS["color_image"], CAMERA_QOS)
-                self.pub_depth = self.create_publisher(Image, TOPICS["depth_image"], CAMERA_QOS)
-            self.create_subscription(
-                JointTrajectory, TOPICS["joint_trajectory"], self.on_trajectory, reliable
-            )
-        else:
-            self.create_subscription(PoseStamped, TOPICS["bucket_target"], self.on_target, reliable)
+        self.chain = HardwareChain(self) if p["chain"] == "hardware" else ProcessedChain(self)
         self.create_service(Trigger, TOPICS["reset"], self.on_reset)
         if p["mode"] == "realtime":
             self.create_timer(float(p["agent_dt"]), self.on_realtime_tick)
@@ -166,25 +130,19 @@ class SimNode(Node):
         self.start_episode()
         self.get_logger().info(
             f"sim node up: env={p['env']} Δ={p['resolution_mm']} mm dr={p['dr_profile']} "
-            f"mode={p['mode']} chain={p['chain']}"
-            + (f" rock_source={p['rock_source']} camera_renderer={p['camera_renderer']}" if self.hardware else "")
+            f"mode={p['mode']} chain={p['chain']}{self.chain.description}"
         )
 
     def close(self) -> None:
         """Free the renderer and the simulator (node_utils.run calls it on shutdown)."""
-        if self.camera is not None:
-            self.camera.close()
-        close = getattr(self.session.env, "close", None)
-        if close is not None:
-            close()
+        self.chain.close()
+        self.session.env.close()
 
     # --- episodes --------------------------------------------------------------------------------
     def start_episode(self) -> dict:
         out = self.session.reset()
         self.latest_target = None
-        self.trajectory = None
-        if self.hardware:
-            self.q = self.kin.home(out.obs[4:8])
+        self.chain.start(out.obs)
         for e in out.events:
             self.pub_episode.publish(msgs.event_msg(e))
         self.publish_observation(out.obs)
@@ -223,9 +181,109 @@ class SimNode(Node):
             return
         self.command(msgs.msg_pose4(msg))
 
+    def command(self, target: np.ndarray) -> None:
+        if not np.all(np.isfinite(target)):
+            self.get_logger().warn("non-finite bucket target ignored")
+            return
+        self.latest_target = target
+        if self.p["mode"] == "lockstep":
+            self.advance(target)
+
+    def on_realtime_tick(self) -> None:
+        if not self.session.active:
+            return
+        target = self.chain.tick_target()
+        if target is None:  # no command yet: hold
+            target = np.asarray(self.session.env.ground_truth()["bucket_target"])[0]
+        self.advance(target)
+
+    def on_republish(self) -> None:
+        if self.session.active and not self.stepped_since_republish and self.session.obs is not None:
+            self.publish_observation(self.session.obs)
+        self.stepped_since_republish = False
+
+    # --- outputs -----------------------------------------------------------------------------------
+    def publish_clock(self) -> None:
+        self.pub_clock.publish(Clock(clock=msgs.sec_to_stamp(self.session.sim_time)))
+
+    def publish_observation(self, obs: np.ndarray) -> None:
+        """/clock, then the chain's topics (flag first, bucket pose last: the policy node acts when rock and
+        bucket share a stamp)."""
+        stamp = msgs.sec_to_stamp(self.session.sim_time)
+        self.publish_clock()
+        rock_z = float(np.asarray(self.session.env.ground_truth()["rock_pos"])[0, 2])
+        self.chain.publish(obs, stamp, rock_z)
+
+
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class ProcessedChain:
+    """The processed chain: the observation on the /prpd/* topics, commands from /prpd/bucket_target."""
+
+    description = ""
+
+    def __init__(self, node: SimNode) -> None:
+        self.node = node
+        self.pub_rock = node.create_publisher(PoseStamped, TOPICS["rock_pose"], RELIABLE)
+        self.pub_flag = node.create_publisher(Bool, TOPICS["rock_in_bucket"], RELIABLE)
+        self.pub_bucket = node.create_publisher(PoseStamped, TOPICS["bucket_pose"], RELIABLE)
+        node.create_subscription(PoseStamped, TOPICS["bucket_target"], node.on_target, RELIABLE)
+
+    def start(self, obs: np.ndarray) -> None:
+        """A new episode begins at ``obs``."""
+
+    def publish(self, obs: np.ndarray, stamp, rock_z: float) -> None:
+        self.pub_flag.publish(Bool(data=bool(obs[3] > 0.5)))
+        self.pub_rock.publish(msgs.pose4_msg([obs[0], obs[1], obs[2]], stamp, z=rock_z))
+        self.pub_bucket.publish(msgs.pose4_msg(obs[4:8], stamp))
+
+    def tick_target(self) -> np.ndarray | None:
+        """Realtime mode: the target of this tick (None: hold)."""
+        return self.node.latest_target
+
+    def close(self) -> None:
+        """Nothing to free."""
+
+
+class HardwareChain:
+    """The rig's drivers emulated (module docstring): joint states, the FT wrench, the UR speed scaling and
+    program state, the RealSense images (or the rock pose directly); commands are the scaled controller's
+    joint trajectories, accepted or rejected as it does."""
+
+    def __init__(self, node: SimNode) -> None:
+        p = node.p
+        self.node, self.p = node, p
+        self.kin = BucketKinematics(p["tray_in_base"], p["tool_offset"])
+        self.rng = np.random.default_rng(int(p["seed"]) + 7)
+        self.q: np.ndarray | None = None
+        self.trajectory: ScaledTrajectory | None = None
+        self.rejected_trajectories = 0
+        self.camera = None
+        if p["rock_source"] == "camera":
+            self.camera = CameraEmulator(p["camera_renderer"], p["camera_preset"], p["camera_in_tray"],
+                                         depth_noise_mm=float(p["depth_noise_mm"]), seed=int(p["seed"]))
+            self.pub_info = node.create_publisher(CameraInfo, TOPICS["color_info"], CAMERA_QOS)
+            self.pub_color = node.create_publisher(Image, TOPICS["color_image"], CAMERA_QOS)
+            self.pub_depth = node.create_publisher(Image, TOPICS["depth_image"], CAMERA_QOS)
+        else:
+            self.pub_rock = node.create_publisher(PoseStamped, TOPICS["rock_pose"], RELIABLE)
+        self.pub_joints = node.create_publisher(JointState, TOPICS["joint_states"], RELIABLE)
+        self.pub_wrench = node.create_publisher(WrenchStamped, TOPICS["wrench"], RELIABLE)
+        self.pub_scaling = node.create_publisher(Float64, TOPICS["speed_scaling"], 10)
+        self.pub_program = node.create_publisher(Bool, TOPICS["program_running"], LATCHED_QOS)
+        self.pub_program.publish(Bool(data=True))
+        node.create_subscription(JointTrajectory, TOPICS["joint_trajectory"], self.on_trajectory, RELIABLE)
+        self.description = f" rock_source={p['rock_source']} camera_renderer={p['camera_renderer']}"
+
+    def start(self, obs: np.ndarray) -> None:
+        """A new episode: the arm at the bucket's start pose, no trajectory."""
+        self.q = self.kin.home(obs[4:8])
+        self.trajectory = None
+
     def on_trajectory(self, msg: JointTrajectory) -> None:
         """Accept or reject like the scaled controller (module docstring); lockstep: step once."""
-        now = self.session.sim_time
+        now = self.node.session.sim_time
         start = msgs.stamp_to_sec(msg.header.stamp)
         points = msgs.trajectory_points(msg)
         why = validate(msg.joint_names, points, start, now, JOINT_NAMES)
@@ -246,80 +304,50 @@ class SimNode(Node):
                        "(the robot would stop)")
         if why is not None:
             self.rejected_trajectories += 1
-            self.get_logger().error(f"trajectory rejected ({self.rejected_trajectories} so far): {why}")
+            self.node.get_logger().error(f"trajectory rejected ({self.rejected_trajectories} so far): {why}")
             return
         self.trajectory = traj
         if self.p["mode"] == "lockstep":
-            self.command(self.follow_trajectory())
+            self.node.command(self.follow_trajectory())
 
     def follow_trajectory(self) -> np.ndarray:
         """The bucket pose the active trajectory commands after one more agent step."""
         q = self.trajectory.advance(
-            self.session.sim_time, float(self.p["agent_dt"]), float(self.p["speed_scaling"]) / 100.0
+            self.node.session.sim_time, float(self.p["agent_dt"]), float(self.p["speed_scaling"]) / 100.0
         )
         return self.kin.forward(q)
 
-    def command(self, target: np.ndarray) -> None:
-        if not np.all(np.isfinite(target)):
-            self.get_logger().warn("non-finite bucket target ignored")
-            return
-        self.latest_target = target
-        if self.p["mode"] == "lockstep":
-            self.advance(target)
+    def tick_target(self) -> np.ndarray | None:
+        """Realtime mode: where the active trajectory has the bucket after this tick (None: hold)."""
+        return None if self.trajectory is None else self.follow_trajectory()
 
-    def on_realtime_tick(self) -> None:
-        if not self.session.active:
-            return
-        target = self.follow_trajectory() if self.hardware and self.trajectory is not None else self.latest_target
-        if target is None:  # no command yet: hold
-            target = np.asarray(self.session.env.ground_truth()["bucket_target"])[0]
-        self.advance(target)
-
-    def on_republish(self) -> None:
-        if self.session.active and not self.stepped_since_republish and self.session.obs is not None:
-            self.publish_observation(self.session.obs)
-        self.stepped_since_republish = False
-
-    # --- outputs -----------------------------------------------------------------------------------
-    def publish_clock(self) -> None:
-        self.pub_clock.publish(Clock(clock=msgs.sec_to_stamp(self.session.sim_time)))
-
-    def publish_observation(self, obs: np.ndarray) -> None:
-        """Flag first, bucket pose last: the policy node acts when rock and bucket share a stamp."""
-        stamp = msgs.sec_to_stamp(self.session.sim_time)
-        self.publish_clock()
-        rock_z = float(np.asarray(self.session.env.ground_truth()["rock_pos"])[0, 2])
-        flag = bool(obs[3] > 0.5)
-        if self.hardware:
-            sigma = float(self.p["wrench_noise"])
-            force = self.p["rock_mass"] * GRAVITY * float(flag) + (
-                self.rng.normal(0.0, sigma) if sigma > 0 else 0.0
-            )
-            self.pub_wrench.publish(msgs.wrench_msg((0.0, 0.0, force), stamp, self.p["wrench_frame"]))
-            self.pub_scaling.publish(Float64(data=float(self.p["speed_scaling"])))
-        else:
-            self.pub_flag.publish(Bool(data=flag))
+    def publish(self, obs: np.ndarray, stamp, rock_z: float) -> None:
+        sigma = float(self.p["wrench_noise"])
+        noise = self.rng.normal(0.0, sigma) if sigma > 0 else 0.0
+        force = self.p["rock_mass"] * GRAVITY * float(obs[3] > 0.5) + noise
+        self.pub_wrench.publish(msgs.wrench_msg((0.0, 0.0, force), stamp, self.p["wrench_frame"]))
+        self.pub_scaling.publish(Float64(data=float(self.p["speed_scaling"])))
         if self.camera is not None:
             self.publish_camera(obs, stamp)
         else:
             self.pub_rock.publish(msgs.pose4_msg([obs[0], obs[1], obs[2]], stamp, z=rock_z))
-        if self.hardware:
-            q = self.kin.inverse(obs[4:8], self.q)
-            if q is None:
-                self.get_logger().error(f"bucket pose {obs[4:8].tolist()} unreachable: joint states held")
-            else:
-                self.q = q
-            self.pub_joints.publish(msgs.joint_state_msg(JOINT_NAMES, self.q, stamp))
+        q = self.kin.inverse(obs[4:8], self.q)
+        if q is None:
+            self.node.get_logger().error(f"bucket pose {obs[4:8].tolist()} unreachable: joint states held")
         else:
-            self.pub_bucket.publish(msgs.pose4_msg(obs[4:8], stamp))
+            self.q = q
+        self.pub_joints.publish(msgs.joint_state_msg(JOINT_NAMES, self.q, stamp))
 
     def publish_camera(self, obs: np.ndarray, stamp) -> None:
         """The scene with the rock where the observation puts it (DR applied), as the RealSense shows it."""
-        rgb, depth = self.camera.render(self.session.env, obs)
-        frame = OPTICAL_FRAME_ID
-        self.pub_info.publish(msgs.camera_info_msg(self.camera.intrinsics, stamp, frame))
-        self.pub_depth.publish(msgs.depth_image_msg(depth, stamp, frame))
-        self.pub_color.publish(msgs.rgb_image_msg(rgb, stamp, frame))
+        rgb, depth = self.camera.render(self.node.session.env, obs)
+        self.pub_info.publish(msgs.camera_info_msg(self.camera.intrinsics, stamp, OPTICAL_FRAME_ID))
+        self.pub_depth.publish(msgs.depth_image_msg(depth, stamp, OPTICAL_FRAME_ID))
+        self.pub_color.publish(msgs.rgb_image_msg(rgb, stamp, OPTICAL_FRAME_ID))
+
+    def close(self) -> None:
+        if self.camera is not None:
+            self.camera.close()
 
 
 def main(args: list[str] | None = None) -> int:

@@ -105,7 +105,7 @@ def test_sim_hardware_mode_rejects_what_the_scaled_controller_rejects(ros):
     def steps():
         return sum(json.loads(e.data)["event"] == "step" for e in events)
 
-    q0 = np.asarray(sim.q)
+    q0 = np.asarray(sim.chain.q)
     now = msgs.sec_to_stamp(sim.session.sim_time)
     past = msgs.sec_to_stamp(sim.session.sim_time - 0.5)  # 0 would mean "on receipt"
     bad = [
@@ -115,11 +115,11 @@ def test_sim_hardware_mode_rejects_what_the_scaled_controller_rejects(ros):
     ]
     for m in bad:
         pub.publish(m)
-    assert wait_for(lambda: sim.rejected_trajectories == 3)
+    assert wait_for(lambda: sim.chain.rejected_trajectories == 3)
     assert steps() == 0
     pub.publish(_trajectory(q0 + np.array([0, 0, 0.01, 0, 0, 0]), stamp=now))  # stamped now: accepted
     pub.publish(_trajectory(q0 + np.array([0, 0, 0.02, 0, 0, 0]), tfs=0.2))  # stamp 0: on receipt
     assert wait_for(lambda: steps() == 2)
     # the second took 0.2 s: one agent step reaches half of it, as the controller would
-    assert math.isclose(sim.trajectory.elapsed, 0.1) and not sim.trajectory.done
-    assert sim.rejected_trajectories == 3
+    assert math.isclose(sim.chain.trajectory.elapsed, 0.1) and not sim.chain.trajectory.done
+    assert sim.chain.rejected_trajectories == 3

@@ -29,8 +29,8 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from prpd_core.provenance import versions  # noqa: E402
 from prpd_core.rl.config import RunConfig, load_config  # noqa: E402
-from prpd_core.rl.provenance import versions  # noqa: E402
 from prpd_core.rl.runner import Runner  # noqa: E402
 
 DEFAULT_CONFIGS = {"toy": REPO / "configs" / "toy_smoke.yaml",

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from prpd_core.machine import machine_cores
-from prpd_core.rl.provenance import versions
+from prpd_core.provenance import versions
 from prpd_core.sim.bench import bench_pair
 
 

@@ -108,8 +108,8 @@ def parse_chains(text: str) -> list[str]:
 
 def cmd_main(args: argparse.Namespace) -> int:
     from prpd_core.main_summary import Evaluation, plot_summary, success_table
+    from prpd_core.provenance import versions
     from prpd_core.rl.metrics import read_metrics
-    from prpd_core.rl.provenance import versions
     from prpd_core.ros.trial_runner import EvalSettings, run_eval
 
     if args.trials < 1:

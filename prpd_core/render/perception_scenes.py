@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from prpd_core.render.camera import quat_to_matrix as quat_matrix
+from prpd_core.geometry import pitch_quat
+from prpd_core.geometry import quat_to_matrix as quat_matrix
 from prpd_core.render.scene_state import SceneState
 from prpd_core.sim.randomization import sample_episode
 from prpd_core.sim.scene import BucketGeometry, generate_scene
@@ -34,11 +35,6 @@ class PerceptionScene:
     """Whether the bucket covers part of the rock."""
 
 
-def pitch_quat(pitch: float) -> np.ndarray:
-    """Quaternion (x, y, z, w) of a rotation by ``pitch`` about +y."""
-    return np.array([0.0, np.sin(pitch / 2), 0.0, np.cos(pitch / 2)])
-
-
 def perception_scenes(
     count: int, seed: int, max_pitch: float = 0.8, hidden_fraction: float = 0.3,
     bucket: BucketGeometry | None = None,
@@ -52,7 +48,7 @@ def perception_scenes(
         params = dataclasses.replace(params, rock_init_bias_xyz=params.rock_init_bias_xyz * np.array([1, 1, 0]))
         scene = generate_scene(res, params, rng)
         pitch = float(rng.uniform(-max_pitch, max_pitch))
-        quat = pitch_quat(pitch)
+        quat = np.asarray(pitch_quat(pitch))
         state = dataclasses.replace(SceneState.from_scene(scene, bucket=fork), rock_quat=quat)
         corners = _cube_corners(state.rock_cube_offsets, scene.resolution) @ quat_matrix(quat).T
         pos = np.asarray(scene.rock_position, dtype=float).copy()

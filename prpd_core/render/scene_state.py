@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from prpd_core.render.camera import quat_to_matrix as quat_matrix
+from prpd_core.geometry import quat_to_matrix as quat_matrix
 from prpd_core.sim.scene import BucketGeometry, Scene
 
 IDENTITY_QUAT = np.array([0.0, 0.0, 0.0, 1.0])

@@ -25,6 +25,7 @@ import yaml
 from prpd_core import contract
 from prpd_core.errors import PrpdError
 from prpd_core.progress import Progress
+from prpd_core.provenance import git_commit, versions
 from prpd_core.rl.checkpoint import load_checkpoint, save_checkpoint
 from prpd_core.rl.config import RunConfig, config_from_dict
 from prpd_core.rl.envs import EnvFactory, VecEnv, make_env_factory, make_mix_env, task_layout
@@ -34,7 +35,6 @@ from prpd_core.rl.learner import Learner
 from prpd_core.rl.metrics import MetricsLog
 from prpd_core.rl.networks import ActorCritic, Hidden, QNetwork
 from prpd_core.rl.policy_file import save_policy
-from prpd_core.rl.provenance import git_commit, versions
 from prpd_core.rl.scheduler import ResolutionScheduler
 from prpd_core.rl.storage import RolloutStorage
 

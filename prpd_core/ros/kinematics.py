@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from ur_analytic_ik import ur5e
 
+from prpd_core import geometry as g
 from prpd_core.errors import PrpdError
-from prpd_core.ros import geometry as g
 
 JOINT_NAMES: tuple[str, ...] = (
     "shoulder_pan_joint",

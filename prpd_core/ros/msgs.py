@@ -13,9 +13,9 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
+from prpd_core import geometry as g
 from prpd_core.camera_model import OPTICAL_FRAME_ID, Intrinsics
 from prpd_core.errors import PrpdError
-from prpd_core.ros import geometry as g
 from prpd_core.ros.joint_trajectory import Point
 
 

@@ -28,9 +28,9 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from prpd_core import geometry as g
 from prpd_core.camera_model import Intrinsics
 from prpd_core.errors import PrpdError
-from prpd_core.ros import geometry as g
 
 DEFAULT_CAMERA_IN_TRAY: tuple[float, ...] = (0.0, 0.0, 0.6, 1.0, 0.0, 0.0, 0.0)
 """camera_color_optical_frame in tray: 0.6 m above the centre looking straight down (Rx(pi))."""

@@ -8,8 +8,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from prpd_core import geometry as g
 from prpd_core.camera_model import D435_COLOR_640, Intrinsics
-from prpd_core.ros import geometry as g
 from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY
 
 ROCK_RGB = (30, 60, 200)

@@ -90,7 +90,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _write_json(path: Path | None, payload: dict) -> None:
     if path is None:
         return
-    from prpd_core.rl.provenance import versions
+    from prpd_core.provenance import versions
 
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({**payload, "versions": versions()}, indent=2))

@@ -17,6 +17,7 @@ import numpy as np
 import pybullet as p
 from pybullet_utils.bullet_client import BulletClient
 
+from prpd_core.geometry import matrix_to_quat, pitch_quat, quat_multiply
 from prpd_core.sim.scene import ROCK_SPEED_LIMIT, TABLE_HALF_THICKNESS, TABLE_HALF_WIDTH, BucketGeometry, Scene
 
 # Collision groups (bit masks): a pair collides when (group_a & mask_b) and (group_b & mask_a).
@@ -68,38 +69,6 @@ def _principal_frame(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if np.linalg.det(rot) < 0:
         rot[:, 2] *= -1
     return np.maximum(moments, 1e-9), rot
-
-
-def _matrix_to_quat(rot: np.ndarray) -> np.ndarray:
-    """Rotation matrix -> quaternion (x, y, z, w)."""
-    m = rot
-    t = np.trace(m)
-    if t > 0:
-        s = 2.0 * np.sqrt(t + 1.0)
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
-    else:
-        i = int(np.argmax(np.diag(m)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(1.0 + m[i, i] - m[j, j] - m[k, k])
-        q = [0.0, 0.0, 0.0, (m[k, j] - m[j, k]) / s]
-        q[i] = 0.25 * s
-        q[j] = (m[j, i] + m[i, j]) / s
-        q[k] = (m[k, i] + m[i, k]) / s
-    q = np.asarray(q)
-    return q / np.linalg.norm(q)
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product of (..., 4) xyzw quaternions."""
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz], axis=-1)
-
-
-def pitch_quat(pitch: float) -> tuple[float, float, float, float]:
-    """Quaternion (xyzw) of a rotation by ``pitch`` about +y."""
-    return (0.0, float(np.sin(pitch / 2)), 0.0, float(np.cos(pitch / 2)))
 
 
 class ExcavationWorld:
@@ -185,8 +154,8 @@ class ExcavationWorld:
     def _add_rock(self, scene: Scene) -> None:
         c = self.client
         moments, rot = _principal_frame(scene.rock_inertia)
-        q_link = _matrix_to_quat(rot)
-        q_local = _matrix_to_quat(rot.T)
+        q_link = matrix_to_quat(rot)
+        q_local = matrix_to_quat(rot.T)
         offsets = scene.rock_cube_offsets @ rot  # cube centres in the principal (link) frame
         h = scene.resolution / 2
         shape = c.createCollisionShapeArray(
@@ -278,7 +247,7 @@ class ExcavationWorld:
         """[x, y, z, qx, qy, qz, qw, vx, vy, vz] of the rock (orientation in the scene's rock frame)."""
         pos, q = self.client.getBasePositionAndOrientation(self.rock)
         vel, _ = self.client.getBaseVelocity(self.rock)
-        quat = _quat_mul(np.asarray(q), self._q_link_to_rock)
+        quat = quat_multiply(np.asarray(q), self._q_link_to_rock)
         return np.array([*pos, *quat, *vel])
 
     def bucket_actual(self) -> np.ndarray:

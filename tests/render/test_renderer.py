@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from prpd_core.geometry import quat_to_matrix
 from prpd_core.render import (
     PRESETS,
     CameraConfig,
@@ -16,7 +17,6 @@ from prpd_core.render import (
     SceneState,
     look_at,
 )
-from prpd_core.render.camera import quat_to_matrix
 from prpd_core.sim.env import EnvConfig, ExcavationVecEnv
 
 RES = 0.05

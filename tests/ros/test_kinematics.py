@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from prpd_core import geometry as g
 from prpd_core.contract import WORKSPACE
 from prpd_core.errors import PrpdError
-from prpd_core.ros import geometry as g
 from prpd_core.ros.kinematics import JOINT_LIMITS, BucketKinematics
 
 

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from prpd_core import geometry as g
 from prpd_core.camera_model import D435_COLOR_640
 from prpd_core.errors import PrpdError
-from prpd_core.ros import geometry as g
 from prpd_core.ros.force_detector import ForceDetector
 from prpd_core.ros.rock_detector import RockDetection, RockDetector, cube_pitch
 from prpd_core.ros.rock_tracker import RockTracker, from_bucket_frame, in_bucket_frame

@@ -11,7 +11,7 @@ import torch
 
 from prpd_core import __version__
 
-_REPO = Path(__file__).resolve().parents[2]
+_REPO = Path(__file__).resolve().parents[1]
 
 
 def git_commit() -> str:

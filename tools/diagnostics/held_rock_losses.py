@@ -1,4 +1,4 @@
-"""Benchmark (not a test): how a policy loses rocks it had already lifted clear of the ground.
+"""Diagnostic probe (not a test): how a policy loses rocks it had already lifted clear of the ground.
 
 One episode per environment (the first round of ``prpd eval --seed S --num-envs N``). A rock counts as
 held at a step when the task's success test passes there (on the fork, lifted clear, bucket off the
@@ -9,7 +9,7 @@ frame), its sideways (y) travel across the fork, and the soil grains touching it
 slides keeps its roll; grains touching would point at the soil rather than the fork. It also prints
 the seat (bucket-frame y when first held) of kept and lost rocks. docs/prpd.md records what it measured.
 
-    .venv/bin/python bench/held_rock_losses.py --policy runs/v5/finetune/policy.npz --seed 12345
+    .venv/bin/python tools/diagnostics/held_rock_losses.py --policy runs/v5/finetune/policy.npz --seed 12345
 """
 
 from __future__ import annotations
@@ -21,8 +21,9 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "bench"))  # report.py, shared with the benchmarks
 
 from report import emit_json  # noqa: E402
 

@@ -1,4 +1,4 @@
-"""Benchmark (not a test): the smallest reproduction of held-rock creep, a rock alone on a still fork.
+"""Diagnostic probe (not a test): the smallest reproduction of held-rock creep, a rock alone on a still fork.
 
 No soil, no policy: each environment's rock (one DR draw of shape, mass and friction) is placed resting on
 the tines of a bucket that never moves, 50 mm from the back plate, with the fork level or curled back
@@ -7,8 +7,8 @@ rock's centre is tracked in the bucket frame from 1 s to the end; with static fr
 tangential load it would not move. ``bench/held_rock_creep.py`` measures the same drift under a policy;
 docs/decisions.md ("Known limitation") records both. ``--solver KEY=VALUE`` changes a ``SolverSettings`` field.
 
-    .venv/bin/python bench/rock_on_still_fork.py
-    .venv/bin/python bench/rock_on_still_fork.py --solver iterations=32 --seconds 20
+    .venv/bin/python tools/diagnostics/rock_on_still_fork.py
+    .venv/bin/python tools/diagnostics/rock_on_still_fork.py --solver iterations=32 --seconds 20
 """
 
 from __future__ import annotations
@@ -20,13 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "bench"))  # report.py, shared with the benchmarks
 
 from report import emit_json  # noqa: E402
 
 from prpd_core.contract import AGENT_DT  # noqa: E402
-from prpd_core.ros.geometry import rot_y  # noqa: E402
+from prpd_core.geometry import rot_y  # noqa: E402
 from prpd_core.sim.newton_backend import NewtonBackend, settings_for  # noqa: E402
 from prpd_core.sim.randomization import sample_episode  # noqa: E402
 from prpd_core.sim.scene import BucketGeometry, Scene, generate_scene  # noqa: E402

@@ -1,4 +1,4 @@
-"""Benchmark (not a test): how far a held rock slides on a bucket that stands still.
+"""Diagnostic probe (not a test): how far a held rock slides on a bucket that stands still.
 
 A controller (the scripted scoop, or a policy file) drives every environment until ``--freeze-step``;
 from then on the action is zero, so the bucket target and pose stay put. The rock's centre is tracked
@@ -9,8 +9,8 @@ The script prints the drift of the held rocks from 5 steps after the freeze to t
 median, p90, max, how many moved more than 5 mm, and how many left the fork. With static friction
 the drift would be zero; docs/decisions.md ("Known limitation") records what it measured.
 
-    .venv/bin/python bench/held_rock_creep.py                                 # scripted scoop, Δ30, 64 envs
-    .venv/bin/python bench/held_rock_creep.py --policy runs/v3/cpu/policy.npz --freeze-step 50 --seed 11
+    .venv/bin/python tools/diagnostics/held_rock_creep.py                                 # scripted scoop, Δ30, 64 envs
+    .venv/bin/python tools/diagnostics/held_rock_creep.py --policy runs/v3/cpu/policy.npz --freeze-step 50 --seed 11
 """
 
 from __future__ import annotations
@@ -21,8 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "bench"))  # report.py, shared with the benchmarks
 
 from report import emit_json  # noqa: E402
 

@@ -112,8 +112,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
         from prpd_core.ros.rig_protocol import rehearsal_overrides, run_rig_protocol
 
         files = [p.strip() for p in args.policy.split(",") if p.strip()]
-        kind = {"node_kind": "sim-hardware", "overrides": rehearsal_overrides(args.resolution, args.dr_profile,
-                                                                             args.seed)} if args.rehearse else {}
+        kind = {"node_kind": "sim-hardware", "reset_scene": True,
+                "overrides": rehearsal_overrides(args.resolution, args.dr_profile, args.seed)} if args.rehearse else {}
         answer = _answer_enter if args.yes else input
         run_rig_protocol(files, bags=args.bags, rock=args.rock, params=args.params, prompt=answer,
                          bag_images=args.bag_images, **kind)

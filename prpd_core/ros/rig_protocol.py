@@ -16,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from std_srvs.srv import SetBool
+from std_srvs.srv import SetBool, Trigger
 
 from prpd_core.contract import ACTION_MAX, AGENT_DT, EPISODE_STEPS, WORKSPACE
 from prpd_core.errors import PrpdError
@@ -55,11 +55,12 @@ def judge(flag_msg, bucket_msg, ground_height: float = 0.0) -> bool:
 
 def rehearsal_overrides(resolution_mm: float = 50.0, dr_profile: str = "nominal", seed: int = 0) -> dict:
     """Node parameters for a rehearsal: the hardware-mode sim node in real time stands in for the UR driver,
-    the camera and the FT sensor; every node on the sim's clock."""
+    the camera and the FT sensor; every node on the sim's clock. Pass ``reset_scene=True`` to
+    ``run_rig_protocol`` with them: the sim's new scene is the operator placing the rock."""
     sim_time = {"use_sim_time": True}
     return {
         "sim": {"resolution_mm": float(resolution_mm), "dr_profile": dr_profile, "seed": int(seed),
-                "mode": "realtime", "chain": "hardware", "auto_reset": True},
+                "mode": "realtime", "chain": "hardware", "auto_reset": False},
         **{name: dict(sim_time) for name in ("policy", "ur5e_bridge", "rock_detector", "force_detector",
                                              "bucket_state")},
     }
@@ -78,9 +79,14 @@ def run_rig_protocol(
     steps: int = EPISODE_STEPS,
     agent_dt: float = AGENT_DT,
     bag_images: str = DEFAULT_BAG_IMAGES,
+    reset_scene: bool = False,
 ) -> dict:
     """Run the protocol; returns the summary. ``node_kind``/``overrides`` let a simulated rig stand in
-    (``rehearsal_overrides``); ``bag_images``: the camera frames the bags keep (all, every:N, none)."""
+    (``rehearsal_overrides``; with ``reset_scene`` /prpd/reset replaces homing, the sim's new scene
+    standing in for the operator's rock and its bucket start for the homed bucket). ``bag_images``: the
+    camera frames the bags keep (all, every:N, none). A trial lasts ``steps`` policy targets on the node
+    clock (real time on the rig, sim time in a rehearsal), at most ``steps * agent_dt * 4 + 30`` s of wall
+    time."""
     image_stride(bag_images)
     if len(policy_files) != 5:
         log(f"note: the paper's protocol uses 5 policies, got {len(policy_files)}")
@@ -144,6 +150,7 @@ def run_rig_protocol(
                                 log,
                                 alive,
                                 bag_images,
+                                reset_scene,
                             )
                         )
                 finally:
@@ -188,7 +195,7 @@ def _home(node, bucket_start, agent_dt: float, alive, timeout: float = 60.0) -> 
 
 def _rig_trial(
     node, i, k, pfile, sha, angle, rx, ry, rock, bags, bucket_start, steps, agent_dt, prompt, log, alive,
-    bag_images: str,
+    bag_images: str, reset_scene: bool,
 ) -> TrialResult:
     path = bags / f"trial_{i:03d}"
     start_position = f"{angle} deg: rock at ({rx:.3f}, {ry:.3f}) m in tray"
@@ -198,7 +205,12 @@ def _rig_trial(
         f"  clear the tray around the bucket start, then press Enter to move the bucket to "
         f"{list(bucket_start)} "
     )
-    _home(node, bucket_start, agent_dt, alive)
+    if reset_scene:  # a rehearsal: the sim's new scene places the rock and puts the bucket at its start
+        resp = node.call(node.reset_client, Trigger.Request(), 120.0, alive)
+        if not resp.success:
+            raise TrialAbortError(f"the sim did not reset: {resp.message}")
+    else:
+        _home(node, bucket_start, agent_dt, alive)
     prompt(
         f"  place rock '{rock}' at x = {rx:.3f} m, y = {ry:.3f} m ({angle} deg on the 100 mm circle) and "
         f"press Enter "
@@ -240,10 +252,12 @@ def _rig_trial(
             resp = node.call(node.enable_client, SetBool.Request(data=True), 30.0, alive)
             if not resp.success:
                 raise TrialAbortError(f"enable refused: {resp.message}")
-            t_end = time.monotonic() + steps * agent_dt
-            while time.monotonic() < t_end:
+            first, t_end = node.targets, time.monotonic() + steps * agent_dt * 4 + 30.0
+            while node.targets - first < steps and time.monotonic() < t_end:
                 alive()
-                time.sleep(0.05)
+                time.sleep(0.02)
+            if node.targets - first < steps:
+                log(f"  the policy published {node.targets - first} of {steps} targets before the time limit")
             node.call(node.enable_client, SetBool.Request(data=False), 30.0, alive)
             auto = judge(node.latest.get("rock_in_bucket"), node.latest.get("bucket_pose"))
             answer = (

@@ -99,6 +99,9 @@ class RunnerNode(Node):
         self.create_subscription(PoseStamped, TOPICS["bucket_pose"], self._keep("bucket_pose"), reliable)
         self.create_subscription(PoseStamped, TOPICS["rock_pose"], self._keep("rock_pose"), reliable)
         self.create_subscription(Bool, TOPICS["rock_in_bucket"], self._keep("rock_in_bucket"), reliable)
+        self.targets = 0
+        """Bucket targets seen so far (the policy's steps; on the rig also the runner's homing targets)."""
+        self.create_subscription(PoseStamped, TOPICS["bucket_target"], self._count_target, reliable)
 
     def _raw_cb(self, topic: str, msgtype: str):
         def cb(data: bytes) -> None:
@@ -110,6 +113,9 @@ class RunnerNode(Node):
                     rec.write(topic, msgtype, data)
 
         return cb
+
+    def _count_target(self, msg: PoseStamped) -> None:
+        self.targets += 1
 
     def _keep(self, key: str):
         def cb(msg) -> None:

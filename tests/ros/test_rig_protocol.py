@@ -26,7 +26,8 @@ def test_rig_protocol_on_the_simulated_rig(tmp_path):
         return next(answers) if "topics say" in msg else ""
 
     summary = run_rig_protocol(["builtin:scripted"], tmp_path / "bags", rock="sim_rock", prompt=operator,
-                               log=print, node_kind="sim-hardware", overrides=rehearsal_overrides(70.0))
+                               log=print, node_kind="sim-hardware", overrides=rehearsal_overrides(70.0),
+                               reset_scene=True)
     assert summary["trials"] == 4 and summary["completed"] == 4, summary["results"]
     assert sum("place rock" in p for p in prompts) == 4
     results = summary["results"]
@@ -39,5 +40,5 @@ def test_rig_protocol_on_the_simulated_rig(tmp_path):
         assert set(CONTRACT_TOPICS) - {"/prpd/estop"} <= set(bag["topics"])
         assert {"/joint_states", "/scaled_joint_trajectory_controller/joint_trajectory"} <= set(bag["topics"])
         assert set(RIG_TOPICS) <= set(bag["topics"])
-        # the policy ran (on the sim clock, which lags the wall clock when the CPU is busy)
-        assert bag["topics"]["/prpd/bucket_target"]["count"] >= 30
+        # the policy ran its 128 steps on the sim clock (which lags the wall clock when the CPU is busy)
+        assert bag["topics"]["/prpd/bucket_target"]["count"] >= 120  # the bag opens and closes around enabling

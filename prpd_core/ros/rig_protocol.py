@@ -85,8 +85,8 @@ def run_rig_protocol(
     (``rehearsal_overrides``; with ``reset_scene`` /prpd/reset replaces homing, the sim's new scene
     standing in for the operator's rock and its bucket start for the homed bucket). ``bag_images``: the
     camera frames the bags keep (all, every:N, none). A trial lasts ``steps`` policy targets on the node
-    clock (real time on the rig, sim time in a rehearsal), at most ``steps * agent_dt * 4 + 30`` s of wall
-    time."""
+    clock (real time on the rig, sim time in a rehearsal) or until the rehearsal's sim ends its episode,
+    at most ``steps * agent_dt * 4 + 30`` s of wall time."""
     image_stride(bag_images)
     if len(policy_files) != 5:
         log(f"note: the paper's protocol uses 5 policies, got {len(policy_files)}")
@@ -253,10 +253,15 @@ def _rig_trial(
             if not resp.success:
                 raise TrialAbortError(f"enable refused: {resp.message}")
             first, t_end = node.targets, time.monotonic() + steps * agent_dt * 4 + 30.0
-            while node.targets - first < steps and time.monotonic() < t_end:
+            seen = len(node.events)
+
+            def sim_ended() -> bool:  # a rehearsal's simulator ends its episode (and its clock) by itself
+                return any(e.get("event") == "end" for e in node.events[seen:])
+
+            while node.targets - first < steps and time.monotonic() < t_end and not sim_ended():
                 alive()
                 time.sleep(0.02)
-            if node.targets - first < steps:
+            if node.targets - first < steps and not sim_ended():
                 log(f"  the policy published {node.targets - first} of {steps} targets before the time limit")
             node.call(node.enable_client, SetBool.Request(data=False), 30.0, alive)
             auto = judge(node.latest.get("rock_in_bucket"), node.latest.get("bucket_pose"))

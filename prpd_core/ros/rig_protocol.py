@@ -116,6 +116,8 @@ def run_rig_protocol(
             for k, (pfile, pol) in enumerate(zip(policy_files, loaded, strict=True)):
                 ov = {name: dict(v) for name, v in (overrides or {}).items()}
                 ov.setdefault("policy", {}).update({"policy": pfile, "trigger": "timer", "enabled": False})
+                if reset_scene and "seed" in ov.get("sim", {}):  # a rehearsal: other scenes for every policy
+                    ov["sim"]["seed"] = int(ov["sim"]["seed"]) + 1000 * k
                 specs = launcher.node_set(node_kind, ov)
                 pfile_yaml = launcher.write_params(
                     specs, bags / f"params_policy{k}.yaml", launcher.load_params_file(params)

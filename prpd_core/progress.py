@@ -4,8 +4,8 @@ On a terminal: a rich bar (title, bar, done/total, elapsed, a free-text field). 
 file, CI) rich draws nothing until the end, so ``Progress`` prints one plain line at the first update,
 then at most every ``every_s`` seconds, and at the last: ``[title] 12/200 (6 %) 3m05s: <info>``.
 
-``quiet_warp()`` keeps Warp's banner and per-module "load on device" lines out of the user's output
-unless ``PRPD_VERBOSE=1`` (``prpd --verbose``); call it before Warp initialises.
+``quiet_warp()`` keeps Warp's banner, its CUDA-driver notice and its per-module "load on device" lines out
+of the user's output unless ``PRPD_VERBOSE=1`` (``prpd --verbose``); call it before Warp initialises.
 """
 
 from __future__ import annotations
@@ -24,11 +24,25 @@ def verbose() -> bool:
 
 
 def quiet_warp() -> None:
-    """Silence Warp's initialisation and module-load messages (log level INFO) unless verbose; warnings
-    and errors still show."""
+    """Silence Warp's initialisation and module-load messages unless verbose: Warp is initialised here with
+    its native stderr closed (its one message there is the missing CUDA driver of a CPU machine; asking
+    for an absent GPU still fails with prpd's own error), and at log level WARNING afterwards."""
     import warp as wp
 
-    wp.config.log_level = wp.LOG_INFO if verbose() else wp.LOG_WARNING
+    if verbose():
+        wp.config.log_level = wp.LOG_INFO
+        return
+    wp.config.log_level = wp.LOG_ERROR
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            wp.init()
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+    wp.config.log_level = wp.LOG_WARNING
 
 
 def _clock(seconds: float) -> str:

@@ -30,3 +30,21 @@ def test_terminal_draws_a_bar_not_lines():
     with Progress("PRPD", 5, stream=out, terminal=True) as p:
         p.update(5, "done")
     assert "[PRPD]" not in out.getvalue()
+
+
+def test_warp_is_quiet_unless_verbose():
+    import os
+    import subprocess
+    import sys
+
+    code = ("from prpd_core.sim.env import EnvConfig, ExcavationVecEnv\n"
+            "import numpy as np\n"
+            "env = ExcavationVecEnv(EnvConfig(resolution_mm=70, num_envs=1))\n"
+            "env.step(np.zeros((1, 4)))\n"
+            "env.close()\n")
+    for verbose, shown in (("0", False), ("1", True)):
+        env = {**os.environ, "PRPD_VERBOSE": verbose}
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=env)
+        assert out.returncode == 0, out.stderr[-2000:]
+        assert ("Warp 1." in out.stdout + out.stderr) is shown, (verbose, out.stdout[-500:], out.stderr[-500:])
+        assert ("load on device" in out.stdout + out.stderr) is shown

@@ -36,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "--policy), then evaluate it and the shipped reference policy through the sim, "
                     "perception and policy nodes in the processed and the hardware chain, recording every "
                     "trial to a rosbag2. Ends with the success table, a PNG summary and the bag paths "
-                    "(about 13 minutes in all on 2 cores).")
+                    "(about 11 minutes in all on 2 cores from a fresh clone).")
     p.add_argument("--out", default="runs/main", help="output folder (default: runs/main)")
     p.add_argument("--policy", default=None, help="evaluate this policy file instead of training one")
     p.add_argument("--reference", default=REFERENCE_POLICY,

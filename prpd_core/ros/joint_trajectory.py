@@ -138,15 +138,17 @@ class ScaledTrajectory:
     start: float
     elapsed: float = 0.0
 
+    def __post_init__(self) -> None:
+        self._knots_t = np.concatenate([[0.0], self.times])
+        self._knots_q = np.vstack([self.q_start, self.positions])
+
     def advance(self, now: float, dt: float, speed_scaling: float) -> np.ndarray:
         """The commanded joints after ``dt`` more seconds from ``now`` (the trajectory waits for its start)."""
         self.elapsed += max(0.0, min(dt, now + dt - self.start)) * speed_scaling
         return self.command()
 
     def command(self) -> np.ndarray:
-        knots_t = np.concatenate([[0.0], self.times])
-        knots_q = np.vstack([self.q_start, self.positions])
-        return np.array([np.interp(self.elapsed, knots_t, knots_q[:, j]) for j in range(knots_q.shape[1])])
+        return np.array([np.interp(self.elapsed, self._knots_t, q) for q in self._knots_q.T])
 
     @property
     def done(self) -> bool:
@@ -154,7 +156,5 @@ class ScaledTrajectory:
 
     def max_speed(self) -> np.ndarray:
         """The fastest segment's speed [rad/s] of each joint at 100 % scaling."""
-        knots_t = np.concatenate([[0.0], self.times])
-        knots_q = np.vstack([self.q_start, self.positions])
-        dt = np.maximum(np.diff(knots_t), 1e-9)[:, None]
-        return np.max(np.abs(np.diff(knots_q, axis=0)) / dt, axis=0)
+        dt = np.maximum(np.diff(self._knots_t), 1e-9)[:, None]
+        return np.max(np.abs(np.diff(self._knots_q, axis=0)) / dt, axis=0)

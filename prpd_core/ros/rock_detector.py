@@ -11,9 +11,8 @@ deprojected points ``normal_step`` pixels apart, inside the eroded blob); pitch 
 their weighted 4-fold circular mean (weight: the normal's length in the x-z plane), refined once on the
 normals within 20° of it. That defines pitch modulo 90°: the alias nearest ``prior`` (the previous
 estimate; 0 for a rock at rest) is returned, in [-pi, pi) as the simulator reports it, so a tracked rock
-follows its turns. ``concentration``
-(0..1, the mean's resultant length) says how well the normals agree. The old principal-axis pitch was
-ill-defined for a square top face (±90° jumps); the normals are not.
+follows its turns. ``concentration`` (0..1, the mean's resultant length) says how well the normals agree.
+The old principal-axis pitch was ill-defined for a square top face (±90° jumps); the normals are not.
 
 The camera sees the top surface, so the centroid's z lies above the rock's centre, and the buried or
 hidden part of a rock is missing from the centroid (docs/ros.md, "What the camera sees").
@@ -73,7 +72,7 @@ class RockDetector:
     bridge_px: int = 4
     """Blobs of the rock's colour this close to the largest one belong to it (the bucket's tines split it)."""
     occluder_depth: float = 0.01
-    """A border pixel this much nearer the camera than the rock beside it [m] hides the rock."""
+    """A pixel of the silhouette this much nearer the camera than the rock beside it [m] hides the rock."""
     _T: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -115,8 +114,11 @@ class RockDetector:
         v, u = np.nonzero(mask)
         z = depth[v, u].astype(np.float64) * self.depth_scale
         ok = (z > self.min_depth) & (z < self.max_depth)
-        u, v, z = u[ok], v[ok], z[ok]
-        pts_cam = np.stack([(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z], axis=1)
+        return self._deproject(u[ok], v[ok], z[ok], K)
+
+    def _deproject(self, u: np.ndarray, v: np.ndarray, z: np.ndarray, K: Intrinsics) -> np.ndarray:
+        """Tray-frame points (..., 3) of pixels (u, v) at optical depths z [m] (pinhole K, the extrinsics)."""
+        pts_cam = np.stack([(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z], axis=-1)
         return pts_cam @ self._T[:3, :3].T + self._T[:3, 3]
 
     def detect(self, rgb: np.ndarray, depth: np.ndarray, K: Intrinsics, prior: float = 0.0) -> RockDetection | None:
@@ -132,7 +134,8 @@ class RockDetector:
         if len(pts) < max(3, self.min_area_px // 2):
             return None
         c = pts.mean(axis=0)
-        z = float(np.median(depth[mask > 0][depth[mask > 0] > 0])) * self.depth_scale
+        rock_depths = depth[mask > 0]
+        z = float(np.median(rock_depths[rock_depths > 0])) * self.depth_scale
         area_m2 = area * z * z / (K.fx * K.fy)
         normals = self.normals_in_tray(mask, depth, K)
         pitch, conc = cube_pitch(normals, prior)
@@ -156,17 +159,22 @@ class RockDetector:
         return float(nearer.sum()) / float(np.count_nonzero(region))
 
     def normals_in_tray(self, mask: np.ndarray, depth: np.ndarray, K: Intrinsics) -> np.ndarray:
-        """(N, 3) unit surface normals (pointing up, +z of tray) at the blob's inner pixels."""
+        """(N, 3) unit surface normals (pointing up, +z of tray) at the blob's inner pixels; only the blob's
+        bounding box (with ``normal_step`` pixels around it) is deprojected."""
         k = self.normal_step
         inner = cv2.erode(mask, np.ones((2 * k + 1, 2 * k + 1), np.uint8)) > 0
-        z = depth.astype(np.float64) * self.depth_scale
+        h, w = mask.shape
+        rows, cols = np.nonzero(inner)
+        if len(rows) == 0:
+            return np.zeros((0, 3))
+        r0, r1 = max(rows.min() - k, 0), min(rows.max() + k + 1, h)
+        c0, c1 = max(cols.min() - k, 0), min(cols.max() + k + 1, w)
+        z = depth[r0:r1, c0:c1].astype(np.float64) * self.depth_scale
         valid = (z > self.min_depth) & (z < self.max_depth)
-        h, w = z.shape
-        v, u = np.mgrid[0:h, 0:w]
-        cam = np.stack([(u - K.cx) / K.fx * z, (v - K.cy) / K.fy * z, z], axis=-1)
-        pts = cam @ self._T[:3, :3].T + self._T[:3, 3]
-        sel = inner.copy()
-        sel[:k, :] = sel[-k:, :] = sel[:, :k] = sel[:, -k:] = False
+        v, u = np.mgrid[r0:r1, c0:c1]
+        pts = self._deproject(u, v, z, K)
+        sel = inner[r0:r1, c0:c1].copy()
+        sel[:k, :] = sel[-k:, :] = sel[:, :k] = sel[:, -k:] = False  # each normal needs its four neighbours
         ok = valid & np.roll(valid, k, 0) & np.roll(valid, -k, 0) & np.roll(valid, k, 1) & np.roll(valid, -k, 1)
         vv, uu = np.nonzero(sel & ok)
         if len(vv) == 0:

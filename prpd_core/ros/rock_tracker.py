@@ -22,11 +22,11 @@ DR): also holding a rock whose blob shrank (one lifted out of view) cost 5 of 8 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from prpd_core import geometry as g
 from prpd_core.ros.rock_detector import RockDetection
 
 OK, CARRIED, OCCLUDED, EDGE, LOST = "ok", "carried", "occluded", "edge", "lost"
@@ -43,17 +43,12 @@ class RockEstimate:
 
 def in_bucket_frame(pose, bucket) -> np.ndarray:
     """A rock pose [x, y, z, pitch] in tray as [x, y, z, pitch] in the frame of bucket pose [x, y, z, pitch]."""
-    d = np.asarray(pose[:3], dtype=float) - np.asarray(bucket[:3], dtype=float)
-    c, s = math.cos(bucket[3]), math.sin(bucket[3])
-    return np.array([c * d[0] - s * d[2], d[1], s * d[0] + c * d[2], pose[3] - bucket[3]])
+    return g.matrix_to_pose4(g.invert(g.pose4_to_matrix(bucket)) @ g.pose4_to_matrix(pose))
 
 
 def from_bucket_frame(rel, bucket) -> np.ndarray:
     """The inverse of ``in_bucket_frame``: a pose in the bucket frame back in tray."""
-    c, s = math.cos(bucket[3]), math.sin(bucket[3])
-    x, y, z = rel[0], rel[1], rel[2]
-    pitch = (rel[3] + bucket[3] + math.pi) % (2 * math.pi) - math.pi
-    return np.array([bucket[0] + c * x + s * z, bucket[1] + y, bucket[2] - s * x + c * z, pitch])
+    return g.matrix_to_pose4(g.pose4_to_matrix(bucket) @ g.pose4_to_matrix(rel))
 
 
 class RockTracker:

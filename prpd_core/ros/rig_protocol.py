@@ -22,7 +22,7 @@ from prpd_core.contract import ACTION_MAX, AGENT_DT, EPISODE_STEPS, WORKSPACE
 from prpd_core.errors import PrpdError
 from prpd_core.ros import launcher, msgs, policies
 from prpd_core.ros.bag_recorder import DEFAULT_BAG_IMAGES, BagRecorder, image_stride
-from prpd_core.ros.topics import CONTRACT_TOPICS, RIG_TOPICS
+from prpd_core.ros.topics import CONTRACT_TOPICS, RIG_TOPICS, TOPICS
 from prpd_core.ros.trial_runner import (
     RIG_ANGLES_DEG,
     RIG_RADIUS,
@@ -254,17 +254,19 @@ def _rig_trial(
             resp = node.call(node.enable_client, SetBool.Request(data=True), 30.0, alive)
             if not resp.success:
                 raise TrialAbortError(f"enable refused: {resp.message}")
-            first, t_end = node.targets, time.monotonic() + steps * agent_dt * 4 + 30.0
+            target_topic = TOPICS["bucket_target"]
+            first, t_end = node.received[target_topic], time.monotonic() + steps * agent_dt * 4 + 30.0
             seen = len(node.events)
 
             def sim_ended() -> bool:  # a rehearsal's simulator ends its episode (and its clock) by itself
                 return any(e.get("event") == "end" for e in node.events[seen:])
 
-            while node.targets - first < steps and time.monotonic() < t_end and not sim_ended():
+            while node.received[target_topic] - first < steps and time.monotonic() < t_end and not sim_ended():
                 alive()
                 time.sleep(0.02)
-            if node.targets - first < steps and not sim_ended():
-                log(f"  the policy published {node.targets - first} of {steps} targets before the time limit")
+            published = node.received[target_topic] - first
+            if published < steps and not sim_ended():
+                log(f"  the policy published {published} of {steps} targets before the time limit")
             node.call(node.enable_client, SetBool.Request(data=False), 30.0, alive)
             auto = judge(node.latest.get("rock_in_bucket"), node.latest.get("bucket_pose"))
             answer = (

@@ -9,7 +9,8 @@ EVENT_QOS = QoSProfile(
 )
 """/prpd/episode: reliable and latched (the last 50 events reach a late subscriber)."""
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-"""/io_and_status_controller/robot_program_running as ur_robot_driver publishes it: on change, latched."""
+"""The QoS of ``LATCHED_TOPICS``: /io_and_status_controller/robot_program_running as ur_robot_driver
+publishes it, on change, latched."""
 CAMERA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 """realsense2_camera's image and camera_info QoS (``color_qos`` / ``depth_qos`` default SYSTEM_DEFAULT: reliable
 under Fast DDS); best-effort subscribers match it too."""
@@ -35,6 +36,9 @@ TOPICS: dict[str, str] = {
     "reset": "/prpd/reset",
     "enable": "/prpd/enable",
 }
+
+LATCHED_TOPICS = frozenset({TOPICS["program_running"]})
+"""Published on change with LATCHED_QOS: a subscriber (and each new bag) starts from the last value."""
 
 CONTRACT_TOPICS: dict[str, str] = {
     "/clock": "rosgraph_msgs/msg/Clock",

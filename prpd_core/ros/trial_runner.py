@@ -15,6 +15,7 @@ import json
 import math
 import threading
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -34,7 +35,7 @@ from prpd_core.contract import AGENT_DT, EPISODE_STEPS
 from prpd_core.errors import PrpdError
 from prpd_core.ros import launcher, policies
 from prpd_core.ros.bag_recorder import DEFAULT_BAG_IMAGES, BagRecorder, image_stride
-from prpd_core.ros.topics import CONTRACT_TOPICS, EVENT_QOS, LATCHED_QOS, RIG_TOPICS, TOPICS
+from prpd_core.ros.topics import CONTRACT_TOPICS, EVENT_QOS, LATCHED_QOS, LATCHED_TOPICS, RIG_TOPICS, TOPICS
 
 MSG_CLASSES = {
     "rosgraph_msgs/msg/Clock": Clock,
@@ -89,33 +90,31 @@ class RunnerNode(Node):
         self.latest: dict[str, object] = {}
         self.latched: dict[str, tuple[str, bytes]] = {}
         """The last message of each latched topic: every new bag starts with it, as a rosbag2 recording would."""
+        self.received: Counter[str] = Counter()
+        """Messages received per recorded topic (bucket targets: the policy's steps, and on the rig the
+        runner's own homing targets)."""
         reliable = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
         for topic, msgtype in topics.items():
             qos = qos_profile_sensor_data if topic in RIG_TOPICS and "camera" in topic else reliable
-            if topic == TOPICS["program_running"]:
+            if topic in LATCHED_TOPICS:
                 qos = LATCHED_QOS
             self.create_subscription(MSG_CLASSES[msgtype], topic, self._raw_cb(topic, msgtype), qos, raw=True)
         self.create_subscription(String, TOPICS["episode"], self.on_event, EVENT_QOS)
         self.create_subscription(PoseStamped, TOPICS["bucket_pose"], self._keep("bucket_pose"), reliable)
         self.create_subscription(PoseStamped, TOPICS["rock_pose"], self._keep("rock_pose"), reliable)
         self.create_subscription(Bool, TOPICS["rock_in_bucket"], self._keep("rock_in_bucket"), reliable)
-        self.targets = 0
-        """Bucket targets seen so far (the policy's steps; on the rig also the runner's homing targets)."""
-        self.create_subscription(PoseStamped, TOPICS["bucket_target"], self._count_target, reliable)
 
     def _raw_cb(self, topic: str, msgtype: str):
         def cb(data: bytes) -> None:
             with self.rec_lock:
-                if topic == TOPICS["program_running"]:
+                self.received[topic] += 1
+                if topic in LATCHED_TOPICS:
                     self.latched[topic] = (msgtype, data)
                 rec = self.recorder
                 if rec is not None:
                     rec.write(topic, msgtype, data)
 
         return cb
-
-    def _count_target(self, msg: PoseStamped) -> None:
-        self.targets += 1
 
     def _keep(self, key: str):
         def cb(msg) -> None:

@@ -26,7 +26,6 @@ import torch
 from prpd_core.contract import NUM_ACTIONS, NUM_OBS
 from prpd_core.errors import PrpdError
 from prpd_core.machine import machine_cores
-from prpd_core.progress import quiet_warp
 from prpd_core.sim.env import EnvConfig, ExcavationVecEnv, checked_actions
 from prpd_core.values import is_count, split_evenly
 
@@ -71,7 +70,6 @@ def _worker_main(config: EnvConfig, rows: slice, raw: dict[str, Any], conn: Conn
     if core is not None:
         os.sched_setaffinity(0, {core})  # one core each: no migrations between the simulators
     torch.set_num_threads(1)
-    quiet_warp()
     buf = {name: _view(raw[name], code, cols)[rows] for name, (code, cols) in _BUFFERS.items()}
     try:
         env = ExcavationVecEnv(config)

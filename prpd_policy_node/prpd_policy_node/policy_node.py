@@ -80,18 +80,18 @@ class PolicyNode(Node):
         amax = np.asarray(p["action_max"], dtype=np.float64)
         if amax.shape != (4,) or not np.all(np.isfinite(amax)) or np.any(amax <= 0):
             raise PrpdError(f"action_max must be 4 positive numbers, got {list(p['action_max'])}")
+        self.on_input = p["trigger"] == "on_input"
         self.step_lock = threading.Lock()
         """Held while a target is computed and published, and while the e-stop is set: no target after it."""
         self.safety = SafetyFilter(
             SafetyConfig(
                 action_max=amax,
                 input_timeout=float(p["input_timeout"]),
-                future_tolerance=float(p["future_tolerance"]) + (AGENT_DT if p["trigger"] == "on_input" else 0.0),
+                future_tolerance=float(p["future_tolerance"]) + (float(p["agent_dt"]) if self.on_input else 0.0),
                 rock_limit=float(p["rock_limit"]),
                 integrate_from=p["integrate_from"],
             )
         )
-        self.on_input = p["trigger"] == "on_input"
         self.safety.armed = bool(p["enabled"])
         self.flag_fresh = False
         self.last_acted = -math.inf

@@ -26,7 +26,7 @@ from prpd_core.errors import PrpdError
 from prpd_core.ros import msgs
 from prpd_core.ros.node_utils import declare, run
 from prpd_core.ros.rock_detector import DEFAULT_CAMERA_IN_TRAY, RockDetector
-from prpd_core.ros.rock_tracker import CARRIED, EDGE, OK, RockTracker
+from prpd_core.ros.rock_tracker import LOST, OCCLUDED, RockTracker
 from prpd_core.ros.topics import EVENT_QOS, TOPICS
 
 
@@ -64,7 +64,6 @@ class RockDetectorNode(Node):
         self.K = None
         self.color = None
         self.depth = None
-        self.counts = {"ok": 0, "carried": 0, "edge": 0, "occluded": 0, "lost": 0}
         self.last_good_t: float | None = None
         self.bucket_pose = None
         self.in_bucket = False
@@ -129,11 +128,11 @@ class RockDetectorNode(Node):
         if est is None:
             self.get_logger().warn("no rock in view", throttle_duration_sec=2.0)
             return
-        self.counts[est.state] += 1
-        if est.state in (OK, CARRIED, EDGE) or self.last_good_t is None:
+        kept = est.state in (OCCLUDED, LOST)  # the last good estimate, not this frame's
+        if not kept or self.last_good_t is None:
             self.last_good_t = t
         hold = float(self.p["hold_last_s"])
-        if est.state != OK and hold >= 0 and t - self.last_good_t > hold:
+        if kept and hold >= 0 and t - self.last_good_t > hold:
             self.get_logger().warn(f"rock {est.state} for more than {hold} s", throttle_duration_sec=2.0)
             return
         self.pub.publish(msgs.pose4_msg(est.pose, color.header.stamp))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import platform
 import subprocess
 from pathlib import Path
@@ -27,7 +28,9 @@ def git_commit() -> str:
 
 
 def versions() -> dict:
+    """The software and machine a run or evaluation ran on (its cores, for reading its wall times)."""
     return {
         "python": platform.python_version(), "torch": torch.__version__, "numpy": np.__version__,
         "prpd_core": __version__, "git_commit": git_commit(), "platform": platform.platform(),
+        "cpus": os.cpu_count(),
     }

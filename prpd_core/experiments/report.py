@@ -151,6 +151,23 @@ def final_test_line(spec: ExperimentSpec) -> str:
     return "Final test (`schedule.final_test`) of each group: " + "; ".join(parts) + "."
 
 
+def load_line(results: list[RunResult]) -> str:
+    """The machine's mean 1-minute load average over each run's iterations (its metrics' ``load_1m``) and its
+    core count (``run_info.json``), so that wall times are read beside what else ran; empty when no run has
+    recorded its load."""
+    parts = []
+    for r in sorted(results, key=lambda r: (r.job.group, r.job.seed)):
+        loads = [m["load_1m"] for m in r.metrics if "load_1m" in m]
+        if loads:
+            starts = (rundir.read_json(r.job.run_dir / "run_info.json") or {}).get("starts") or [{}]
+            cpus = starts[-1].get("versions", {}).get("cpus")
+            parts.append(f"{r.job.group}/seed{r.job.seed} {np.mean(loads):.1f}" + (f" on {cpus} cores" if cpus else ""))
+    if not parts:
+        return ""
+    return ("Machine load while each run trained (the mean 1-minute load average over its iterations; a run "
+            "alone loads about as many cores as it has simulator workers, plus its learner): " + ", ".join(parts) + ".")
+
+
 def ratio_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str]:
     """The ratio section, when the spec asks for one (``report.ratio``)."""
     if spec.ratio is None:
@@ -186,6 +203,7 @@ def write_report(spec: ExperimentSpec, runs_root: Path, out_dir: Path, command: 
         "`≥`: some runs stopped at their budget before the final target, so the mean is a lower bound. "
         "Training time is the trainer's own clock (resumed runs add their parts).", "",
         final_test_line(spec), "",
+        *([line, ""] if (line := load_line(results)) else []),
         *ratio_lines(spec, results),
         f"![{spec.name}]({figure.name})", "",
         "## Missing", "", *(missing or ["Nothing: every run and evaluation is there."]), "",

@@ -16,6 +16,7 @@ import hashlib
 import json
 import logging
 import math
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -474,6 +475,7 @@ class Runner:
                 self.elapsed = time.perf_counter() - start
                 record["time_iteration_s"] = time.perf_counter() - t_iter
                 record["wall_s"] = self.elapsed
+                record["load_1m"] = os.getloadavg()[0]  # the machine's load beside this iteration's wall time
                 self.metrics.write(record)
                 if event == "done":
                     stop_reason = "finished"

@@ -95,6 +95,35 @@ def test_quantile_huber_loss_by_hand() -> None:
     assert float(grid[int(torch.tensor(losses).argmin())]) == pytest.approx(49.5, abs=1.0)
 
 
+def _pairwise_quantile_huber(q: torch.Tensor, atoms: torch.Tensor) -> torch.Tensor:
+    """The loss as its definition reads, over the (n, B, M, K) pairs."""
+    m = q.shape[-1]
+    tau = ((torch.arange(m, dtype=q.dtype) + 0.5) / m)[None, None, :, None]
+    u = atoms[None, :, None, :] - q[..., None]
+    huber = torch.where(u.abs() <= 1.0, 0.5 * u * u, u.abs() - 0.5)
+    return ((tau - (u < 0).to(q.dtype)).abs() * huber).mean((1, 2, 3)).sum()
+
+
+@pytest.mark.parametrize("scale", [0.2, 3.0, 40.0])
+def test_quantile_huber_loss_matches_the_pairwise_form(scale: float) -> None:
+    g = torch.Generator().manual_seed(int(scale * 10))
+    q = (scale * torch.randn(3, 16, 5, generator=g)).requires_grad_()
+    atoms = scale * torch.randn(16, 12, generator=g) + 0.5
+    atoms[0, :4] = q.detach()[0, 0, 0]  # ties with a quantile
+    atoms[1, :3] = q.detach()[1, 1, 2] + torch.tensor([-1.0, 1.0, 0.0])  # atoms on the quadratic part's edges
+    atoms = atoms.sort(-1).values
+    fast_loss, slow_loss = quantile_huber_loss(q, atoms), _pairwise_quantile_huber(q, atoms)
+    fast, = torch.autograd.grad(fast_loss, q)
+    slow, = torch.autograd.grad(slow_loss, q)
+    assert float(fast_loss.detach()) == pytest.approx(float(slow_loss.detach()), rel=1e-5)
+    assert torch.allclose(fast, slow, atol=1e-6)
+
+
+def test_quantile_huber_loss_refuses_unsorted_atoms() -> None:
+    with pytest.raises(ValueError, match="sorted"):
+        quantile_huber_loss(torch.zeros(1, 1, 2), torch.tensor([[1.0, 0.0]]))
+
+
 def test_expectile_loss_by_hand() -> None:
     assert float(expectile_loss(torch.tensor([1.0, -1.0]), 0.7)) == pytest.approx((0.7 + 0.3) / 2)
     assert float(expectile_loss(torch.tensor([2.0]), 0.9)) == pytest.approx(0.9 * 4)

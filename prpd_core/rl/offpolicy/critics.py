@@ -131,18 +131,38 @@ class TruncatedQuantiles(Backup):
 
 
 def quantile_huber_loss(q: torch.Tensor, atoms: torch.Tensor) -> torch.Tensor:
-    """Quantile Huber loss of critics' quantiles q (n, B, M) at midpoints tau_j = (j + 0.5) / M against
-    target atoms (B, K): mean over B, M and K of |tau_j - 1{u < 0}| huber(u), u = atom - q_j; summed over
-    critics."""
-    m = q.shape[-1]
-    tau = ((torch.arange(m, dtype=q.dtype) + 0.5) / m)[None, None, :, None]
-    qe, at = q[..., None], atoms[None, :, None, :]
-    shape = torch.broadcast_shapes(qe.shape, at.shape)  # (n, B, M, K): 7.4 M elements at the study's sizes
-    # One fused Huber kernel and one select instead of a chain of elementwise temporaries: 5.3x faster, the
-    # same values and gradients (bench/offpolicy_throughput.py, docs/decisions.md).
-    huber = torch.nn.functional.huber_loss(qe.expand(shape), at.expand(shape), reduction="none", delta=1.0)
-    weight = torch.where(at < qe, 1.0 - tau, tau)  # |tau - 1{u < 0}| with u = atom - q
-    return (weight * huber).mean((1, 2, 3)).sum()
+    """Quantile Huber loss (kappa = 1) of critics' quantiles q (n, B, M) at midpoints tau_j = (j + 0.5) / M
+    against target atoms (B, K) sorted ascending along K (as ``TruncatedQuantiles.next_value`` gives them):
+    mean over B, M and K of |tau_j - 1{u < 0}| huber(u), u = atom - q_j; summed over critics.
+
+    Exact, without the (n, B, M, K) pairwise tensor: for each quantile q_j the sorted atoms fall into four
+    runs (u < -1, -1 <= u < 0, 0 <= u <= 1, u > 1), found by binary search, on each of which the summed
+    loss is a polynomial in q_j of the run's count, sum and sum of squares (prefix sums, in float64 so that
+    the squares do not cancel). Values and gradients match the pairwise form (tests/rl/test_offpolicy_losses.py)
+    at a fraction of its cost (docs/decisions.md, "TQC's quantile Huber loss").
+    """
+    n, batch, m = q.shape
+    k = atoms.shape[-1]
+    a = atoms.detach().to(torch.float64).contiguous()
+    if bool((a[:, 1:] < a[:, :-1]).any()):
+        raise ValueError("quantile_huber_loss: the target atoms must be sorted along their last dimension")
+    zero = a.new_zeros(batch, 1)
+    s1 = torch.cat([zero, a.cumsum(-1)], -1)  # s1[:, i]: the sum of the i smallest atoms
+    s2 = torch.cat([zero, (a * a).cumsum(-1)], -1)
+    x = q.to(torch.float64).permute(1, 0, 2).reshape(batch, n * m)  # (B, n M), critic-major
+    tau = ((torch.arange(m, dtype=torch.float64) + 0.5) / m).repeat(n)
+    edges = [torch.zeros_like(x, dtype=torch.long), torch.searchsorted(a, x - 1.0), torch.searchsorted(a, x),
+             torch.searchsorted(a, x + 1.0, right=True), torch.full_like(x, k, dtype=torch.long)]
+
+    def run(i: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        lo, hi = edges[i], edges[i + 1]
+        return ((hi - lo).to(torch.float64), s1.gather(1, hi) - s1.gather(1, lo), s2.gather(1, hi) - s2.gather(1, lo))
+
+    (c_a, sum_a, _), (c_b, sum_b, sq_b), (c_c, sum_c, sq_c), (c_d, sum_d, _) = (run(i) for i in range(4))
+    below = c_a * (x - 0.5) - sum_a + 0.5 * (sq_b - 2.0 * x * sum_b + x * x * c_b)  # atoms under q: weight 1 - tau
+    above = 0.5 * (sq_c - 2.0 * x * sum_c + x * x * c_c) + sum_d - c_d * (x + 0.5)  # atoms at or over q: tau
+    total = ((1.0 - tau) * below + tau * above).sum()
+    return (total / (batch * m * k)).to(q.dtype)
 
 
 def make_backup(algo: str, redq_subset: int, esac_mask: float, tqc_quantiles: int, tqc_drop: int) -> Backup:

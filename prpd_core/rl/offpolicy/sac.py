@@ -60,13 +60,14 @@ class SACLearner(OffPolicyLearner):
         pi = self.ac.distribution(b["obs_norm"])
         raw = pi.rsample()
         log_prob = tanh_log_prob(pi, raw)
+        self.critic.requires_grad_(False)  # the actor's gradient passes through the critics, not into them
         q = self.critic_q(b["obs_norm"], torch.tanh(raw))
+        self.critic.requires_grad_(True)
         alpha, kl = self.transfer_terms(b["obs"], b["obs_norm"], pi)
         actor_loss = (temperature * log_prob - q).mean() + self.transfer.c3 * kl
         self.actor_optimizer.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.actor_optimizer.step()
-        self.critic_optimizer.zero_grad(set_to_none=True)  # the actor's gradient reached the critics too
 
         temperature_loss = -(self.temperature.log_value * (log_prob.detach() + self.target_entropy)).mean()
         self.temperature_optimizer.zero_grad(set_to_none=True)

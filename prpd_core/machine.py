@@ -8,3 +8,16 @@ import os
 def machine_cores() -> int:
     """Cores this process may run on (respects ``taskset`` and container CPU sets)."""
     return len(os.sched_getaffinity(0))
+
+
+def cpu_ticks() -> tuple[int, int] | None:
+    """The machine's (all, steal) CPU ticks since boot from /proc/stat, summed over its CPUs; None where there
+    is no /proc/stat. Steal is time the hypervisor gave another guest while this one wanted to run: on a
+    shared host it lengthens every wall time without any process here doing more work."""
+    try:
+        with open("/proc/stat") as f:
+            fields = [int(v) for v in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    busy_and_idle = fields[:8]  # user nice system idle iowait irq softirq steal (guest time is inside user)
+    return sum(busy_and_idle), fields[7] if len(fields) > 7 else 0

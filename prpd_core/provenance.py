@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import platform
 import subprocess
 from pathlib import Path
@@ -11,6 +10,7 @@ import numpy as np
 import torch
 
 from prpd_core import __version__
+from prpd_core.machine import machine_cores
 
 _REPO = Path(__file__).resolve().parents[1]
 
@@ -32,5 +32,5 @@ def versions() -> dict:
     return {
         "python": platform.python_version(), "torch": torch.__version__, "numpy": np.__version__,
         "prpd_core": __version__, "git_commit": git_commit(), "platform": platform.platform(),
-        "cpus": os.cpu_count(),
+        "cpus": machine_cores(),
     }

@@ -152,20 +152,24 @@ def final_test_line(spec: ExperimentSpec) -> str:
 
 
 def load_line(results: list[RunResult]) -> str:
-    """The machine's mean 1-minute load average over each run's iterations (its metrics' ``load_1m``) and its
-    core count (``run_info.json``), so that wall times are read beside what else ran; empty when no run has
-    recorded its load."""
+    """What else the machine did while each run trained, from its metrics: the mean 1-minute load average
+    (``load_1m``), the mean share of CPU time the hypervisor stole (``cpu_steal``) and the core count
+    (``run_info.json``), so that wall times are read beside them; empty when no run has recorded them."""
     parts = []
     for r in sorted(results, key=lambda r: (r.job.group, r.job.seed)):
         loads = [m["load_1m"] for m in r.metrics if "load_1m" in m]
-        if loads:
-            starts = (rundir.read_json(r.job.run_dir / "run_info.json") or {}).get("starts") or [{}]
-            cpus = starts[-1].get("versions", {}).get("cpus")
-            parts.append(f"{r.job.group}/seed{r.job.seed} {np.mean(loads):.1f}" + (f" on {cpus} cores" if cpus else ""))
+        if not loads:
+            continue
+        steal = [m["cpu_steal"] for m in r.metrics if "cpu_steal" in m]
+        starts = (rundir.read_json(r.job.run_dir / "run_info.json") or {}).get("starts") or [{}]
+        cpus = starts[-1].get("versions", {}).get("cpus")
+        parts.append(f"{r.job.group}/seed{r.job.seed} load {np.mean(loads):.1f}" + (f" on {cpus} cores" if cpus else "")
+                     + (f", steal {100 * np.mean(steal):.0f} %" if steal else ""))
     if not parts:
         return ""
-    return ("Machine load while each run trained (the mean 1-minute load average over its iterations; a run "
-            "alone loads about as many cores as it has simulator workers, plus its learner): " + ", ".join(parts) + ".")
+    return ("The machine while each run trained (means over its iterations of the 1-minute load average and of "
+            "the CPU time the hypervisor stole; a run alone loads about as many cores as it has simulator "
+            "workers, and steal lengthens wall time without more work): " + "; ".join(parts) + ".")
 
 
 def ratio_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str]:

@@ -26,6 +26,7 @@ import torch
 import yaml
 
 from prpd_core.errors import PrpdError
+from prpd_core.machine import cpu_ticks
 from prpd_core.progress import Progress
 from prpd_core.provenance import git_commit, versions
 from prpd_core.rl.checkpoint import load_checkpoint, save_checkpoint
@@ -158,6 +159,7 @@ class Runner:
         self.finest = sched.resolutions()[-1]
         self.eval_resolution = cfg.log.eval_resolution or self.finest
         self.iteration, self.samples, self.elapsed = 0, 0, 0.0
+        self._ticks = cpu_ticks()
         self.env: VecEnv | None = None
         self.env_resolution: float | None = None
         self.eval_envs: dict[tuple[float, int], VecEnv] = {}
@@ -254,6 +256,15 @@ class Runner:
         if replay is not None:  # first: a checkpoint never points at a replay that is not there yet
             save_checkpoint(self.out_dir / REPLAY, {"replay": replay}, {"iteration": self.iteration})
         save_checkpoint(self.out_dir / CHECKPOINT, tensors, self._checkpoint_meta())
+
+    def _machine_share(self) -> dict[str, float]:
+        """What else the machine did during this iteration, beside its wall time: the 1-minute load average
+        and the share of CPU time stolen by the hypervisor since the previous iteration."""
+        out = {"load_1m": os.getloadavg()[0]}
+        ticks, self._ticks = self._ticks, cpu_ticks()
+        if ticks and self._ticks and self._ticks[0] > ticks[0]:
+            out["cpu_steal"] = (self._ticks[1] - ticks[1]) / (self._ticks[0] - ticks[0])
+        return out
 
     def _load_warm_start(self, path: Path, std: float | None) -> dict[str, Any]:
         """Copy another run's actor-critic and Q network into this one; returns their provenance."""
@@ -475,7 +486,7 @@ class Runner:
                 self.elapsed = time.perf_counter() - start
                 record["time_iteration_s"] = time.perf_counter() - t_iter
                 record["wall_s"] = self.elapsed
-                record["load_1m"] = os.getloadavg()[0]  # the machine's load beside this iteration's wall time
+                record.update(self._machine_share())
                 self.metrics.write(record)
                 if event == "done":
                     stop_reason = "finished"

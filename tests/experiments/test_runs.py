@@ -77,8 +77,9 @@ def test_report_of_finished_runs(toy_runs: tuple[Path, str], tmp_path: Path, cap
     assert "Nothing: every run and evaluation is there." in text
     assert "Δ20 over PRPD, ratio of the mean over seeds (1 and 1 finished runs" in text
     assert "- per seed (time, samples): seed 0 " in text
-    load = next(line for line in text.splitlines() if line.startswith("Machine load while each run trained"))
-    assert "fixed20/seed0 " in load and "prpd/seed0 " in load and f" on {os.cpu_count()} cores" in load
+    load = next(line for line in text.splitlines() if line.startswith("The machine while each run trained"))
+    assert "fixed20/seed0 load " in load and "prpd/seed0 load " in load
+    assert f" on {len(os.sched_getaffinity(0))} cores, steal " in load
     assert f"`prpd experiment report toy_two_runs --runs {runs} --out {tmp_path}`" in text
     assert (tmp_path / "toy_two_runs" / "toy_two_runs.png").stat().st_size > 10_000
 

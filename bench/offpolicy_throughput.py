@@ -1,7 +1,8 @@
 """Throughput of each learner on the toy task: simulation, acting and update time per iteration, gradient
 steps per sample, and wall time per 1,000 samples (PPO for reference). The off-policy learners run the
 ``offpolicy`` section's defaults (batch 512, one gradient step per vectorised step, 256 x 256 critics), the
-networks of configs/toy_smoke.yaml, fixed Δ20, 64 envs x 32 steps. Timings, never a pass/fail test; on a
+networks of configs/toy_smoke.yaml, fixed Δ20, 64 envs x 32 steps; acting on one torch thread, the gradient
+steps on ``offpolicy.update_threads`` (default: the run's cores, the toy's 1). Timings, never a pass/fail test; on a
 machine that runs something else they are indicative only.
 
     .venv/bin/python bench/offpolicy_throughput.py --iterations 3 --resolution 20

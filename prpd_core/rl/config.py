@@ -241,6 +241,9 @@ class OffPolicySection:
     """Probability that a critic of E-SAC's ensemble trains on a sample (bootstrap mask)."""
     iql_expectile: float = 0.7
     iql_beta: float = 3.0
+    update_threads: int = 0
+    """Torch threads for the gradient steps only (acting keeps ``torch_threads``); 0: the cores the run holds
+    (excavation: ``env.workers``, whose simulator processes wait while the learner updates; the toy: 1)."""
     replay_old_weight: float = 1.0
     """At a resolution shift: how likely a sample of an earlier rung is drawn, relative to one of the current
     rung (1: keep the replay as it is; 0: flush it; docs/decisions.md)."""
@@ -255,8 +258,8 @@ class OffPolicySection:
             raise PrpdError(f"config: offpolicy.tau must be in (0, 1], got {self.tau!r}")
         if not self.critic_hidden or any(h <= 0 for h in self.critic_hidden):
             raise PrpdError(f"config: offpolicy.critic_hidden must be positive layer sizes, got {self.critic_hidden}")
-        if self.num_critics < 0 or self.tqc_drop < 0:
-            raise PrpdError("config: offpolicy.num_critics and tqc_drop must be >= 0")
+        if self.num_critics < 0 or self.tqc_drop < 0 or self.update_threads < 0:
+            raise PrpdError("config: offpolicy.num_critics, tqc_drop and update_threads must be >= 0")
         if not 0.0 < self.esac_mask <= 1.0:
             raise PrpdError(f"config: offpolicy.esac_mask must be in (0, 1], got {self.esac_mask!r}")
         if not 0.0 < self.iql_expectile < 1.0:

@@ -21,6 +21,7 @@ from prpd_core.rl.offpolicy.critics import (
 )
 from prpd_core.rl.offpolicy.iql import expectile_loss
 from prpd_core.rl.offpolicy.replay import ReplayBuffer
+from prpd_core.rl.storage import RolloutStorage
 from tests.rl.conftest import toy_config
 
 
@@ -211,3 +212,23 @@ def test_replay_ring_order_flush_and_weighting() -> None:
     flush.add({k: v[:3] for k, v in buf.data.items()})
     flush.new_stage()
     assert flush.size == 0
+
+
+def test_gradient_steps_run_on_the_update_threads_and_acting_keeps_its_own(monkeypatch: pytest.MonkeyPatch) -> None:
+    cfg = toy_config(policy={"algo": "sac", "hidden": [8]},
+                     offpolicy={"critic_hidden": [8], "update_threads": 2, "batch_size": 4})
+    learner = build_learner(cfg, build_actor(cfg, 3, 2))
+    threads_in_step: list[int] = []
+    monkeypatch.setattr(learner, "_step", lambda b: threads_in_step.append(torch.get_num_threads()) or {"q": 0.0})
+    storage = RolloutStorage(4, 2, 3, 2)
+    for _ in range(4):
+        storage.add(torch.randn(2, 3), torch.zeros(2, 2), torch.zeros(2), torch.zeros(2), torch.zeros(2, 2),
+                    torch.ones(2, 2), torch.ones(2), torch.zeros(2, dtype=torch.bool), torch.zeros(2, dtype=torch.bool))
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(1)
+        learner.update(storage)
+        assert threads_in_step and set(threads_in_step) == {2} and torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)
+    assert _learner("sac").update_threads == 1  # 0: the cores the run holds, the toy's one

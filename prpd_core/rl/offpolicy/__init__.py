@@ -12,6 +12,7 @@ from prpd_core.rl.offpolicy.critics import QEnsemble, make_backup
 from prpd_core.rl.offpolicy.iql import IQLLearner
 from prpd_core.rl.offpolicy.learner import OffPolicyLearner
 from prpd_core.rl.offpolicy.sac import SACLearner
+from prpd_core.rl.tasks import resolve_task
 
 
 def build_actor(cfg: RunConfig, num_obs: int, num_actions: int) -> SquashedGaussianActor:
@@ -27,7 +28,8 @@ def build_learner(cfg: RunConfig, actor: SquashedGaussianActor) -> OffPolicyLear
     backup = make_backup(algo, off.redq_subset, off.esac_mask, off.tqc_quantiles, off.tqc_drop)
     critic = QEnsemble(actor.num_obs, actor.num_actions, tuple(off.critic_hidden), cfg.policy.activation,
                        off.critics(algo), backup.outputs)
-    args = (off, cfg.transfer, cfg.ppo.gamma, cfg.ppo.num_steps, cfg.seed)
+    threads = off.update_threads or resolve_task(cfg.env.task).cores(cfg.env)  # the cores the run holds
+    args = (off, cfg.transfer, cfg.ppo.gamma, cfg.ppo.num_steps, cfg.seed, threads)
     if algo == "iql":
         return IQLLearner(actor, critic, *args)
     return SACLearner(actor, critic, backup, *args)

@@ -38,8 +38,9 @@ class IQLLearner(OffPolicyLearner):
     """Twin critics and their target, a state value V, a squashed-Gaussian actor trained by AWR."""
 
     def __init__(self, actor: SquashedGaussianActor, critic: QEnsemble, off: OffPolicySection,
-                 transfer: TransferSection, gamma: float, num_steps: int, seed: int = 0) -> None:
-        super().__init__(actor, off, transfer, gamma, num_steps, seed)
+                 transfer: TransferSection, gamma: float, num_steps: int, seed: int = 0,
+                 update_threads: int = 1) -> None:
+        super().__init__(actor, off, transfer, gamma, num_steps, seed, update_threads)
         self.critic = critic
         self.critic_target = copy.deepcopy(critic).requires_grad_(False)
         self.value = mlp([actor.num_obs, *off.critic_hidden, 1], actor.activation)

@@ -31,8 +31,9 @@ class OffPolicyLearner(ABC):
     """Actor, replay, pi_prev; subclasses add critics and their losses (``_step``, ``critic_q``)."""
 
     def __init__(self, actor: SquashedGaussianActor, off: OffPolicySection, transfer: TransferSection,
-                 gamma: float, num_steps: int, seed: int = 0) -> None:
+                 gamma: float, num_steps: int, seed: int = 0, update_threads: int = 1) -> None:
         self.ac, self.off, self.transfer, self.gamma = actor, off, transfer, gamma
+        self.update_threads = update_threads
         self.updates = max(1, round(off.updates_per_step * num_steps))
         self.prev: SquashedGaussianActor | None = None
         self.replay = ReplayBuffer(off.buffer_size, actor.num_obs, actor.num_actions, off.replay_old_weight)
@@ -89,13 +90,19 @@ class OffPolicyLearner(ABC):
         """One gradient step of every network on a replay batch; returns its loss terms."""
 
     def update(self, storage: RolloutStorage) -> dict[str, float]:
-        """Store the rollout, then ``updates`` gradient steps; returns the mean of each term."""
+        """Store the rollout, then ``updates`` gradient steps on ``update_threads`` torch threads (the
+        simulator waits meanwhile); returns the mean of each term."""
         added = self.replay.add_rollout(storage)
         sums: dict[str, float] = {}
-        for _ in range(self.updates):
-            batch = self._normalised(self.replay.sample(self.off.batch_size, self.generator))
-            for k, v in self._step(batch).items():
-                sums[k] = sums.get(k, 0.0) + v
+        acting_threads = torch.get_num_threads()
+        torch.set_num_threads(self.update_threads)
+        try:
+            for _ in range(self.updates):
+                batch = self._normalised(self.replay.sample(self.off.batch_size, self.generator))
+                for k, v in self._step(batch).items():
+                    sums[k] = sums.get(k, 0.0) + v
+        finally:
+            torch.set_num_threads(acting_threads)
         out = {k: v / self.updates for k, v in sums.items()}
         out.update(learning_rate=self.learning_rate, action_std=float(self.ac.log_std.detach().exp().mean()),
                    gradient_steps=self.updates, updates_per_sample=self.updates / added,

@@ -26,8 +26,9 @@ class SACLearner(OffPolicyLearner):
     """A squashed-Gaussian actor, a ``QEnsemble`` read through ``backup``, its target, a tuned temperature."""
 
     def __init__(self, actor: SquashedGaussianActor, critic: QEnsemble, backup: Backup, off: OffPolicySection,
-                 transfer: TransferSection, gamma: float, num_steps: int, seed: int = 0) -> None:
-        super().__init__(actor, off, transfer, gamma, num_steps, seed)
+                 transfer: TransferSection, gamma: float, num_steps: int, seed: int = 0,
+                 update_threads: int = 1) -> None:
+        super().__init__(actor, off, transfer, gamma, num_steps, seed, update_threads)
         self.critic, self.backup = critic, backup
         self.critic_target = copy.deepcopy(critic).requires_grad_(False)
         self.critic_optimizer = torch.optim.Adam(critic.parameters(), lr=off.critic_lr)

@@ -26,7 +26,7 @@ $(STAMP): requirements.txt pyproject.toml $(wildcard prpd_*_node/setup.py prpd_p
 venv: $(STAMP)  ## create .venv and install everything (pinned)
 
 test: $(STAMP)  ## the default test suite (what CI runs)
-	$(BIN)/python -m pytest -m "not slow" tests
+	$(BIN)/python -m pytest -m "not slow" --durations=10 tests
 
 test-long: $(STAMP)  ## the long tests (full physics bars, smoke training)
 	$(BIN)/python -m pytest -m slow tests

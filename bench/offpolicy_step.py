@@ -42,7 +42,8 @@ def step_ms(algo: str, threads: int, steps: int, batch: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--algos", nargs="+", default=[a for a in ALGOS if a != "ppo"], choices=ALGOS[1:])
+    offpolicy = [a for a in ALGOS if a != "ppo"]
+    parser.add_argument("--algos", nargs="+", default=offpolicy, choices=offpolicy)
     parser.add_argument("--threads", nargs="+", type=int, default=[1, 2], help="torch thread counts to time")
     parser.add_argument("--steps", type=int, default=20, help="timed gradient steps per learner and count")
     parser.add_argument("--batch", type=int, default=512)

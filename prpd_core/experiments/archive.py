@@ -19,7 +19,7 @@ from prpd_core.experiments import rundir
 from prpd_core.experiments.spec import ExperimentSpec, RunJob
 from prpd_core.rl.runner import CHECKPOINT, POLICY
 
-KEPT = ("config.yaml", "run_info.json", rundir.SUMMARY, POLICY)
+KEPT = ("config.yaml", rundir.RUN_INFO, rundir.SUMMARY, POLICY)
 PARTIAL_SUFFIX = "-partial"
 
 
@@ -60,7 +60,7 @@ def archive(spec: ExperimentSpec, runs_root: Path, data_root: Path, partial: boo
             shutil.rmtree(data_dir(job, data_root, partial=True), ignore_errors=True)  # superseded
             action = "archived"
         elif state == rundir.RESUME and partial:
-            dest, files, action = data_dir(job, data_root, partial=True), ["config.yaml", "run_info.json",
+            dest, files, action = data_dir(job, data_root, partial=True), ["config.yaml", rundir.RUN_INFO,
                                                                            CHECKPOINT], "partial"
         else:
             continue

@@ -26,6 +26,7 @@ from prpd_core.rl.runner import CHECKPOINT, POLICY, differing_keys, without_budg
 LOG = "train.log"
 STATUS = "status.json"
 SUMMARY = "summary.json"
+RUN_INFO = "run_info.json"
 METRICS = "metrics.jsonl"
 DONE, EVALUATE, RESUME, NEW, CONFLICT = "done", "evaluate", "resume", "new", "conflict"
 STATES = (DONE, EVALUATE, RESUME, NEW, CONFLICT)

@@ -151,17 +151,19 @@ def quantile_huber_loss(q: torch.Tensor, atoms: torch.Tensor) -> torch.Tensor:
     s2 = torch.cat([zero, (a * a).cumsum(-1)], -1)
     x = q.to(torch.float64).permute(1, 0, 2).reshape(batch, n * m)  # (B, n M), critic-major
     tau = ((torch.arange(m, dtype=torch.float64) + 0.5) / m).repeat(n)
-    edges = [torch.zeros_like(x, dtype=torch.long), torch.searchsorted(a, x - 1.0), torch.searchsorted(a, x),
-             torch.searchsorted(a, x + 1.0, right=True), torch.full_like(x, k, dtype=torch.long)]
 
-    def run(i: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        lo, hi = edges[i], edges[i + 1]
-        return ((hi - lo).to(torch.float64), s1.gather(1, hi) - s1.gather(1, lo), s2.gather(1, hi) - s2.gather(1, lo))
+    def below(cut: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The count, sum and sum of squares of the atoms before each cut (an index into the sorted atoms)."""
+        return cut.to(torch.float64), s1.gather(1, cut), s2.gather(1, cut)
 
-    (c_a, sum_a, _), (c_b, sum_b, sq_b), (c_c, sum_c, sq_c), (c_d, sum_d, _) = (run(i) for i in range(4))
-    below = c_a * (x - 0.5) - sum_a + 0.5 * (sq_b - 2.0 * x * sum_b + x * x * c_b)  # atoms under q: weight 1 - tau
-    above = 0.5 * (sq_c - 2.0 * x * sum_c + x * x * c_c) + sum_d - c_d * (x + 0.5)  # atoms at or over q: tau
-    total = ((1.0 - tau) * below + tau * above).sum()
+    (c1, p1, r1), (c2, p2, r2), (c3, p3, r3) = (below(torch.searchsorted(a, x - 1.0)),
+                                                below(torch.searchsorted(a, x)),
+                                                below(torch.searchsorted(a, x + 1.0, right=True)))
+    # atoms under q (weight 1 - tau): linear part u < -1 (the first c1), quadratic part -1 <= u < 0 (c1..c2)
+    under = c1 * (x - 0.5) - p1 + 0.5 * ((r2 - r1) - 2.0 * x * (p2 - p1) + x * x * (c2 - c1))
+    # atoms at or over q (weight tau): quadratic part 0 <= u <= 1 (c2..c3), linear part u > 1 (c3..k)
+    over = 0.5 * ((r3 - r2) - 2.0 * x * (p3 - p2) + x * x * (c3 - c2)) + (s1[:, -1:] - p3) - (k - c3) * (x + 0.5)
+    total = ((1.0 - tau) * under + tau * over).sum()
     return (total / (batch * m * k)).to(q.dtype)
 
 

@@ -13,7 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-QUANTITIES = (("training time", "wall_s"), ("samples", "samples"))
+POOLED = "pooled_s"
+"""The summaries' key for the time to target at pooled per-iteration costs (``pooled_time``), where known."""
+POOLED_NAME = "training time at pooled iteration costs"
+POOLED_NOTE = (" (an estimate that takes the host's speed of the day out of the wall times: each iteration timed "
+               "at the median simulation cost at its Δ over both groups' runs plus its own group's median rest of "
+               "an iteration)")
+QUANTITIES = (("training time", "wall_s"), ("samples", "samples"), (POOLED_NAME, POOLED))
 RESAMPLES = 10_000
 
 
@@ -49,6 +55,8 @@ def ratios(of: dict[int, dict], to: dict[int, dict]) -> list[Ratio]:
     bound = _bound(any(not s.get("finished") for s in of.values()), any(not s.get("finished") for s in to.values()))
     out = []
     for name, key in QUANTITIES:
+        if not all(key in s for s in (*of.values(), *to.values())):
+            continue
         value, low, high = ratio_of_means([s[key] for s in of.values()], [s[key] for s in to.values()])
         out.append(Ratio(name, value, low, high, bound))
     return out
@@ -74,7 +82,8 @@ def markdown(label_of: str, label_to: str, of: dict[int, dict], to: dict[int, di
                 "?": " (not bounded: runs of both groups stopped at their budget)"}[r.bound]
         interval = (f"[{r.low:.2f}, {r.high:.2f}]" if min(len(of), len(to)) > 1
                     else "(no interval: a group has one seed)")
-        lines.append(f"- {r.quantity} to the final target: **{r.bound}{r.value:.2f}x** {interval}{note}")
+        lines.append(f"- {r.quantity} to the final target: **{r.bound}{r.value:.2f}x** {interval}{note}"
+                     + (POOLED_NOTE if r.quantity == POOLED_NAME else ""))
     pairs = paired(of, to)
     if pairs:
         lines.append("- per seed (time, samples): " + "; ".join(

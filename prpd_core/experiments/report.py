@@ -16,6 +16,7 @@ import numpy as np
 
 from prpd_core.experiments import ratio, rundir
 from prpd_core.experiments.figures import draw
+from prpd_core.experiments.pooled_time import pooled_times
 from prpd_core.experiments.spec import REPO, Evaluation, ExperimentSpec, RunJob
 
 FINISHED, PARTIAL, FAILED, MISSING, CONFLICT = "finished", "partial", "failed", "missing", "conflict"
@@ -177,8 +178,12 @@ def ratio_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str]:
     if spec.ratio is None:
         return []
     labels = {g.name: g.label for g in spec.groups}
-    done = {name: {r.job.seed: r.summary for r in results if r.job.group == name and r.finished and r.summary}
-            for name in spec.ratio}
+    finished = {name: {r.job.seed: r for r in results if r.job.group == name and r.finished and r.summary}
+                for name in spec.ratio}
+    pooled = pooled_times({name: {seed: (r.metrics, r.summary["wall_s"]) for seed, r in runs.items()}
+                           for name, runs in finished.items()})
+    done = {name: {seed: {**r.summary, **({ratio.POOLED: pooled[name][seed]} if seed in pooled[name] else {})}
+                   for seed, r in runs.items()} for name, runs in finished.items()}
     of, to = spec.ratio
     lines = ratio.markdown(labels[of], labels[to], done[of], done[to])
     return ["## Ratio of time and samples to the final target", "", *lines, ""]

@@ -5,6 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 NODE_PKGS := prpd_sim_node prpd_perception prpd_policy_node
+TEST_WORKERS ?= 2
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
@@ -25,8 +26,8 @@ $(STAMP): requirements.txt pyproject.toml $(wildcard prpd_*_node/setup.py prpd_p
 
 venv: $(STAMP)  ## create .venv and install everything (pinned)
 
-test: $(STAMP)  ## the default test suite (what CI runs)
-	$(BIN)/python -m pytest -m "not slow" --durations=10 tests
+test: $(STAMP)  ## the default test suite (what CI runs), on TEST_WORKERS processes (default 2)
+	$(BIN)/python -m pytest -m "not slow" -n $(TEST_WORKERS) --dist loadfile --durations=10 tests
 
 test-long: $(STAMP)  ## the long tests (full physics bars, smoke training)
 	$(BIN)/python -m pytest -m slow tests

@@ -96,7 +96,7 @@ def test_archived_runs_restore_to_the_same_report(toy_runs: tuple[Path, str], tm
         assert experiment("report", "toy_two_runs", "--runs", str(where), "--out", str(tmp_path / out)) == 0
     tables = [[line for line in (tmp_path / out / "toy_two_runs" / "README.md").read_text().splitlines()
                if line.startswith(("|", "- training time", "- samples"))] for out in "ab"]
-    assert tables[0] == tables[1] and len(tables[0]) == 6
+    assert tables[0] == tables[1] and len(tables[0]) == 7  # 4 table rows; time, samples and pooled time ratios
 
 
 def test_a_failing_run_is_reported_with_its_log_tail_and_the_other_completes(

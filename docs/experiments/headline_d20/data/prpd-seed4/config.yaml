@@ -98,6 +98,7 @@ offpolicy:
   esac_mask: 0.5
   iql_expectile: 0.7
   iql_beta: 3.0
+  update_threads: 0
   replay_old_weight: 1.0
 warm_start:
   checkpoint: null

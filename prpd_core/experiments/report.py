@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prpd_core.experiments import ratio, rundir
+from prpd_core.experiments import periodic_stop, ratio, rundir
 from prpd_core.experiments.figures import draw
 from prpd_core.experiments.pooled_time import pooled_times
 from prpd_core.experiments.spec import REPO, Evaluation, ExperimentSpec, RunJob
@@ -140,6 +140,8 @@ def _shown(path: Path) -> str:
 FINAL_TEST_RULES = {
     "iteration": "the paper's rule: one iteration's training episodes at the final target",
     "evaluation": "training episodes at the final target, confirmed by {n} deterministic episodes at the finest Δ",
+    "any_evaluation": "training episodes at the final target, confirmed by {n} deterministic episodes at the finest "
+                      "Δ, or a periodic evaluation at the finest Δ at the final target",
 }
 
 
@@ -173,20 +175,42 @@ def load_line(results: list[RunResult]) -> str:
             "workers, and steal lengthens wall time without more work): " + "; ".join(parts) + ".")
 
 
+def _with_pooled(runs: dict[str, dict[int, tuple[dict, list[dict]]]]) -> dict[str, dict[int, dict]]:
+    """group -> seed -> summary with the time at pooled iteration costs added where known, from group -> seed ->
+    (summary, metrics rows)."""
+    pooled = pooled_times({name: {seed: (rows, summary["wall_s"]) for seed, (summary, rows) in seeds.items()}
+                           for name, seeds in runs.items()})
+    return {name: {seed: {**summary, **({ratio.POOLED: pooled[name][seed]} if seed in pooled[name] else {})}
+                   for seed, (summary, _) in seeds.items()} for name, seeds in runs.items()}
+
+
 def ratio_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str]:
-    """The ratio section, when the spec asks for one (``report.ratio``)."""
+    """The ratio section, when the spec asks for one (``report.ratio``); when every run compared can be read as a
+    ``final_test: any_evaluation`` run (``periodic_stop``), the same ratio under that rule below it."""
     if spec.ratio is None:
         return []
     labels = {g.name: g.label for g in spec.groups}
     finished = {name: {r.job.seed: r for r in results if r.job.group == name and r.finished and r.summary}
                 for name in spec.ratio}
-    pooled = pooled_times({name: {seed: (r.metrics, r.summary["wall_s"]) for seed, r in runs.items()}
-                           for name, runs in finished.items()})
-    done = {name: {seed: {**r.summary, **({ratio.POOLED: pooled[name][seed]} if seed in pooled[name] else {})}
-                   for seed, r in runs.items()} for name, runs in finished.items()}
     of, to = spec.ratio
-    lines = ratio.markdown(labels[of], labels[to], done[of], done[to])
-    return ["## Ratio of time and samples to the final target", "", *lines, ""]
+    done = _with_pooled({name: {seed: (r.summary, r.metrics) for seed, r in runs.items()}
+                         for name, runs in finished.items()})
+    lines = ["## Ratio of time and samples to the final target", "",
+             *ratio.markdown(labels[of], labels[to], done[of], done[to]), ""]
+    compared = [r for runs in finished.values() for r in runs.values()]
+    if not compared or not all(periodic_stop.applies(r.job.config) for r in compared):
+        return lines
+    cut = {name: {seed: periodic_stop.as_any_evaluation(r.summary, r.metrics, r.job.config)
+                  for seed, r in runs.items()} for name, runs in finished.items()}
+    ended = sorted(f"{name}/seed{seed}" for name, seeds in cut.items() for seed, (s, _) in seeds.items()
+                   if s.get("ended_by_evaluation") and not finished[name][seed].summary.get("ended_by_evaluation"))
+    redone = _with_pooled(cut)
+    return [*lines, "### Had a periodic evaluation at the target also ended the run", "",
+            "The same runs under `schedule.final_test: any_evaluation`: a periodic evaluation at the finest Δ on the "
+            "last rung at or above the final target ends the run too. The runs are the same up to that evaluation, "
+            "so each is cut at its first one (`prpd_core/experiments/periodic_stop.py`): exact, not an estimate. "
+            + (f"Cut: {', '.join(ended)}." if ended else "No run is cut: none had such an evaluation before its end."),
+            "", *ratio.markdown(labels[of], labels[to], redone[of], redone[to]), ""]
 
 
 def write_report(spec: ExperimentSpec, runs_root: Path, out_dir: Path, command: str, run_command: str) -> Path:

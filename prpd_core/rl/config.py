@@ -27,7 +27,7 @@ ALGOS = ("ppo", "sac", "esac", "tqc", "redq", "iql")
 """``policy.algo``: PPO (the paper's learner) or an off-policy learner of ``prpd_core.rl.offpolicy``."""
 DEFAULT_CRITICS = {"sac": 2, "esac": 5, "tqc": 5, "redq": 10, "iql": 2}
 """Critics per off-policy learner when ``offpolicy.num_critics`` is 0 (each paper's default)."""
-FINAL_TESTS = ("iteration", "evaluation")
+FINAL_TESTS = ("iteration", "evaluation", "any_evaluation")
 MAX_OBS_HISTORY = 32
 """Longest observation history (agent steps) a policy may see; 32 steps are 3.2 s of an episode."""
 
@@ -91,7 +91,9 @@ class ScheduleSection:
     max_wall_s: float = 0.0
     final_test: str = "iteration"
     """``iteration``: the paper's rule, one iteration's training episodes at the final target end the run;
-    ``evaluation``: then ``final_test_episodes`` deterministic episodes at the finest Δ must reach it too."""
+    ``evaluation``: then ``final_test_episodes`` deterministic episodes at the finest Δ must reach it too;
+    ``any_evaluation``: as ``evaluation``, and a periodic evaluation (``log.eval_interval``) on the last rung at
+    the final target ends the run as well (it must run at the finest Δ, with ``final_test_episodes`` or more)."""
     final_test_episodes: int = 100
     auto_interval: bool = False
     """At a shift, probe the finer rungs with the current policy (``probe_episodes`` deterministic episodes
@@ -335,6 +337,8 @@ class RunConfig:
                 section.validate()
         if self.schedule.mode == "mix" and self.env.num_envs < len(self.schedule.ladder):
             raise PrpdError(f"config: mode 'mix' needs env.num_envs >= {len(self.schedule.ladder)}")
+        if self.schedule.final_test == "any_evaluation" and (problem := periodic_final_test_problem(self)):
+            raise PrpdError(f"config: schedule.final_test 'any_evaluation' {problem}")
         if self.policy.algo != "ppo":
             self._validate_offpolicy()
         if self.policy.arch == "mlp" and self.ppo.num_mini_batches > self.ppo.num_steps * self.env.num_envs:
@@ -365,6 +369,22 @@ class RunConfig:
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+
+def periodic_final_test_problem(cfg: RunConfig) -> str:
+    """Why ``cfg``'s periodic evaluation cannot serve as its final test (``final_test: any_evaluation``),
+    or '' when it can: it must run, at the finest Δ, with at least the confirmation's episodes."""
+    log, sched = cfg.log, cfg.schedule
+    finest = sched.resolutions()[-1]
+    if not log.eval_interval:
+        return "needs a periodic evaluation (log.eval_interval > 0)"
+    if log.eval_resolution is not None and float(log.eval_resolution) != finest:
+        return (f"needs the periodic evaluation at the finest Δ{finest:g} (log.eval_resolution), "
+                f"not Δ{log.eval_resolution:g}")
+    if log.eval_episodes < sched.final_test_episodes:
+        return (f"needs log.eval_episodes >= schedule.final_test_episodes ({log.eval_episodes} < "
+                f"{sched.final_test_episodes})")
+    return ""
 
 
 def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:

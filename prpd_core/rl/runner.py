@@ -447,7 +447,7 @@ class Runner:
         t_update = time.perf_counter() - t0
         samples = self.cfg.ppo.num_steps * self.env.num_envs
         self.samples += samples
-        confirm = self._confirm_final if self.cfg.schedule.final_test == "evaluation" else None
+        confirm = self._confirm_final if self.cfg.schedule.final_test != "iteration" else None
         probe = self._probe if self.cfg.schedule.auto_interval else None
         self.schedule_record = {}
         left = self.scheduler.history[self.scheduler.stage]
@@ -483,6 +483,9 @@ class Runner:
                     record["eval_success_finest"] = self.last_eval
                     record["eval_resolution"] = self.eval_resolution
                     record["time_eval_s"] = time.perf_counter() - t_eval
+                    if sched.final_test == "any_evaluation" and self.scheduler.accept_evaluation(self.last_eval):
+                        event = record["event"] = "done"
+                        record["ended_by_evaluation"] = True
                 self.elapsed = time.perf_counter() - start
                 record["time_iteration_s"] = time.perf_counter() - t_iter
                 record["wall_s"] = self.elapsed

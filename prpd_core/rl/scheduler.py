@@ -4,7 +4,9 @@ Training stays at the current rung until the success rate over an iteration's ep
 rung's target (``middle_target`` on every rung but the last, ``final_target`` on the last), then
 moves one rung on. Reaching the final target at the last rung ends the schedule: with the paper's rule
 at once; with a ``confirm`` callable (``schedule.final_test: evaluation``) only if deterministic
-evaluation episodes reach it too, so that a weaker policy does not end the run on one lucky iteration.
+evaluation episodes reach it too, so that a weaker policy does not end the run on one lucky iteration;
+``accept_evaluation`` lets a periodic deterministic evaluation at the final target end it as well
+(``schedule.final_test: any_evaluation``).
 With a ``probe`` callable (``schedule.auto_interval``) a shift picks its own interval: the current policy
 is evaluated on the finer rungs in turn, and the next rung is the first one where it is still below the
 middle target (the rungs it already masters are skipped), or the last rung. Any strictly decreasing ladder
@@ -28,6 +30,8 @@ class StageRecord:
     reached_target: bool = False
     final_tests: list[float] = field(default_factory=list)
     """Success of each confirming evaluation run on this rung (``final_test: evaluation``)."""
+    ended_by_evaluation: bool = False
+    """The run ended on a periodic evaluation at the final target (``final_test: any_evaluation``)."""
     probes: list[list[float]] = field(default_factory=list)
     """[resolution, success] of each finer rung probed when leaving this rung (``auto_interval``)."""
 
@@ -95,6 +99,16 @@ class ResolutionScheduler:
         self.stage = following
         self.history.append(StageRecord(self.resolution))
         return "shift"
+
+    def accept_evaluation(self, success: float) -> bool:
+        """A periodic deterministic evaluation at the finest Δ found ``success``: on the last rung at or above
+        the final target it ends the schedule (returns True), anywhere else it changes nothing."""
+        if self.finished or not self.is_final or success < self.target:
+            return False
+        rec = self.history[self.stage]
+        rec.reached_target = rec.ended_by_evaluation = True
+        self.finished = True
+        return True
 
     def _next_stage(self, rec: StageRecord, probe: Callable[[float], float] | None) -> int:
         last = len(self.ladder) - 1

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -48,10 +49,16 @@ def test_paper_parameters() -> None:
         ({"policy": {"arch": "gru"}}, "policy.arch"),
         ({"ppo": True}, "must be a mapping"),
         ({"policy": {"arch": "lstm"}, "env": {"num_envs": 4}, "ppo": {"num_mini_batches": 8}}, "lstm"),
+        ({"schedule": {"final_test": "periodic"}}, "schedule.final_test must be one of"),
+        ({"schedule": {"final_test": "any_evaluation"}}, "needs a periodic evaluation (log.eval_interval > 0)"),
+        ({"schedule": {"final_test": "any_evaluation", "ladder": [70, 30]},
+          "log": {"eval_interval": 10, "eval_resolution": 70}}, "at the finest Δ30 (log.eval_resolution), not Δ70"),
+        ({"schedule": {"final_test": "any_evaluation", "final_test_episodes": 100},
+          "log": {"eval_interval": 10, "eval_episodes": 50}}, "log.eval_episodes >= schedule.final_test_episodes"),
     ],
 )
 def test_bad_configs_are_clear_errors(data: dict, message: str) -> None:
-    with pytest.raises(PrpdError, match=message.replace("[", r"\[").replace("(", r"\(")) as info:
+    with pytest.raises(PrpdError, match=re.escape(message)) as info:
         config_from_dict(data)
     assert "\n" not in str(info.value)
 

@@ -65,6 +65,23 @@ def test_a_confirming_evaluation_must_reach_the_final_target_too():
     assert ResolutionScheduler.from_state_dict(old).history[-1].final_tests == []
 
 
+def test_a_periodic_evaluation_at_the_final_target_ends_only_the_last_rung():
+    sched = ResolutionScheduler([40.0, 20.0], middle_target=0.5, final_target=0.9)
+    assert not sched.accept_evaluation(1.0)  # a coarse rung: the scheduler walks on as before
+    assert sched.observe(0.6, 10) == "shift"
+    assert not sched.accept_evaluation(0.89) and not sched.finished
+    assert sched.accept_evaluation(0.9) and sched.finished
+    assert sched.history[-1].reached_target and sched.history[-1].ended_by_evaluation
+    assert not sched.history[0].ended_by_evaluation
+    assert not sched.accept_evaluation(1.0) and sched.observe(0.1, 10) == "done"  # finished stays finished
+    again = ResolutionScheduler.from_state_dict(sched.state_dict())
+    assert again == sched
+    old = sched.state_dict()
+    for h in old["history"]:
+        del h["ended_by_evaluation"]  # checkpoints written before the option existed still load
+    assert not ResolutionScheduler.from_state_dict(old).history[-1].ended_by_evaluation
+
+
 def test_auto_interval_skips_the_rungs_the_policy_already_masters():
     sched = ResolutionScheduler([70.0, 60.0, 50.0, 40.0, 30.0], middle_target=0.9, final_target=0.95)
     at = {60.0: 0.95, 50.0: 0.91, 40.0: 0.5}

@@ -13,15 +13,15 @@ from prpd_core.experiments.spec import COLUMNS, FIGURES, SPEC_DIR, Evaluation, l
 from prpd_core.machine import machine_cores
 from tests.experiments.conftest import TOY_BASE, write_spec
 
-SHIPPED = ["alpha", "auto_interval", "cross_resolution", "dr_gap", "headline_d20", "interval", "learning_time",
-           "loss_scale", "middle_target", "offpolicy_d70", "time_vs_samples", "toy_two_runs"]
+SHIPPED = ["alpha", "auto_interval", "cross_resolution", "dr_gap", "headline_d20", "headline_d20_from50", "interval",
+           "learning_time", "loss_scale", "middle_target", "offpolicy_d70", "time_vs_samples", "toy_two_runs"]
 
 
 def test_shipped_specs_load_with_their_runs() -> None:
     assert spec_names() == SHIPPED
     sizes = {name: len(load_spec(name).jobs(Path("/r"))) for name in SHIPPED}
     assert sizes == {"alpha": 9, "auto_interval": 9, "cross_resolution": 9, "dr_gap": 6, "headline_d20": 10,
-                     "interval": 9,
+                     "headline_d20_from50": 10, "interval": 9,
                      "learning_time": 19,
                      "loss_scale": 15, "middle_target": 9, "offpolicy_d70": 6, "time_vs_samples": 36, "toy_two_runs": 2}
     jobs = load_spec("learning_time").jobs(Path("/r"))
@@ -40,6 +40,9 @@ def test_shipped_specs_load_with_their_runs() -> None:
     assert headline.ratio == ("fixed20", "prpd")
     assert {tuple(c.schedule.resolutions()) for g in headline.groups for c in g.configs.values()} == {
         (70.0, 50.0, 30.0, 20.0), (20.0,)}
+    from50 = {j.name: j for j in load_spec("headline_d20_from50").jobs(Path("/r"))}
+    assert from50["prpd50/seed0"].config.schedule.resolutions() == [50.0, 30.0, 20.0]
+    assert from50["fixed20/seed3"].run_dir == Path("/r/headline_d20/fixed20/seed3")  # the headline's own runs
 
 
 def test_overlays_merge_onto_the_base_and_keep_the_rest() -> None:
@@ -122,7 +125,7 @@ def test_bad_specs_give_one_line_naming_the_key(specs: Path, text: str, message:
 
 def test_an_unknown_spec_lists_the_known_ones() -> None:
     with pytest.raises(PrpdError, match=r"no experiment 'nope' in .*experiments \(known: alpha, auto_interval, "
-                                        r"cross_resolution, dr_gap, headline_d20, interval, learning_time, loss_scale"):
+                                        r"cross_resolution, dr_gap, headline_d20, headline_d20_from50, interval"):
         load_spec("nope", SPEC_DIR)
 
 

@@ -203,7 +203,7 @@ def ratio_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str]:
     cut = {name: {seed: periodic_stop.as_any_evaluation(r.summary, r.metrics, r.job.config)
                   for seed, r in runs.items()} for name, runs in finished.items()}
     ended = sorted(f"{name}/seed{seed}" for name, seeds in cut.items() for seed, (s, _) in seeds.items()
-                   if s.get("ended_by_evaluation") and not finished[name][seed].summary.get("ended_by_evaluation"))
+                   if s.get("ended_by_evaluation"))
     redone = _with_pooled(cut)
     return [*lines, "### Had a periodic evaluation at the target also ended the run", "",
             "The same runs under `schedule.final_test: any_evaluation`: a periodic evaluation at the finest Δ on the "

@@ -77,13 +77,19 @@ def bucket_lowest_z(bucket_pose: np.ndarray, bucket: BucketGeometry) -> np.ndarr
     return np.minimum(bucket_pose[:, 2], tip_z) - bucket.tine_thickness / 2
 
 
+def clearances(rock_pos: np.ndarray, bucket_pose: np.ndarray, scenes: list[Scene],
+               bucket: BucketGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """Success's two ground tests per environment: (the rock's bottom above the ground, the tines' lowest point
+    above the ground)."""
+    ground = np.array([s.ground_z for s in scenes])
+    half = np.array([s.rock_half_height for s in scenes])
+    return rock_pos[:, 2] - half > ground, bucket_lowest_z(bucket_pose, bucket) > ground
+
+
 def success(rock_pos: np.ndarray, in_bucket: np.ndarray, bucket_pose: np.ndarray, scenes: list[Scene],
             bucket: BucketGeometry) -> np.ndarray:
     """The contract's success: rock above the ground, held in the bucket, bucket off the ground."""
-    ground = np.array([s.ground_z for s in scenes])
-    half = np.array([s.rock_half_height for s in scenes])
-    rock_clear = rock_pos[:, 2] - half > ground
-    bucket_clear = bucket_lowest_z(bucket_pose, bucket) > ground
+    rock_clear, bucket_clear = clearances(rock_pos, bucket_pose, scenes, bucket)
     return rock_clear & in_bucket & bucket_clear
 
 

@@ -57,13 +57,13 @@ def final_states(run: Path, policy_path: Path, resolution: float, episodes: int,
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("success", "in_bucket", "rock_clear", "bucket_clear",
                                                           "rise", "pitch", "bucket_over_ground", "lost",
                                                           "late_action", "late_at_floor")}
+    lift = np.zeros((num_envs, env.num_actions), dtype=np.float32)
+    lift[:, 2] = 1.0
     try:
         for _ in range(-(-episodes // num_envs)):
             obs = acting.reset()
             start_z = env.ground_truth()["rock_pos"][:, 2].copy()
             policy.reset()
-            lift = np.zeros((num_envs, env.num_actions), dtype=np.float32)
-            lift[:, 2] = 1.0
             for step in range(steps):
                 action = policy.act_batch(obs.cpu().numpy())
                 if step >= steps // 2:
@@ -71,16 +71,15 @@ def final_states(run: Path, policy_path: Path, resolution: float, episodes: int,
                     parts["late_at_floor"].append(env.bucket_target[:, 2] <= contract.WORKSPACE.low[2] + 1e-4)
                 obs, _, _, _ = acting.step(torch.from_numpy(lift if step >= steps - lift_last else action))
             truth = env.ground_truth()
-            rock, pose, ground = truth["rock_pos"], truth["bucket_pose"], truth["ground_height"]
-            half = np.array([s.rock_half_height for s in env.scenes])
+            rock, pose = truth["rock_pos"], truth["bucket_pose"]
+            rock_clear, bucket_clear = task.clearances(rock, pose, env.scenes, env.bucket)
             parts["success"].append(task.success(rock, truth["rock_in_bucket"], pose, env.scenes, env.bucket))
             parts["in_bucket"].append(truth["rock_in_bucket"])
-            parts["rock_clear"].append(rock[:, 2] - half > ground)
-            low = task.bucket_lowest_z(pose, env.bucket) - ground
-            parts["bucket_clear"].append(low > 0)
+            parts["rock_clear"].append(rock_clear)
+            parts["bucket_clear"].append(bucket_clear)
             parts["rise"].append(rock[:, 2] - start_z)
             parts["pitch"].append(pose[:, 3])
-            parts["bucket_over_ground"].append(low)
+            parts["bucket_over_ground"].append(task.bucket_lowest_z(pose, env.bucket) - truth["ground_height"])
             parts["lost"].append(rock[:, 2] < np.array([s.floor_z for s in env.scenes]) - task.LOST_DEPTH)
     finally:
         env.close()

@@ -123,15 +123,16 @@ def run_table(st: TableSettings, out_dir: Path, log: Callable[[str], None] = pri
 
 
 def summarise(st: TableSettings, cells: dict, sha: dict[str, str]) -> dict:
-    """method -> rock -> ground -> [successes, trials], plus each method's overall rate (``sha``: each policy
-    file's sha256)."""
+    """method -> rock -> ground -> [successes, trials], plus each method's overall rate and each of its policy
+    files' [successes, trials] over every cell (``sha``: each policy file's sha256)."""
     table: dict = {}
     for method, files in st.methods.items():
-        rows = {r: {g: [sum(cells[_cell_id(method, r, g, sha[p])]["successes"] for p in files),
-                        sum(cells[_cell_id(method, r, g, sha[p])]["trials"] for p in files)]
-                    for g in st.grounds} for r in st.rocks}
+        tally = {(p, r, g): np.array([cells[_cell_id(method, r, g, sha[p])][k] for k in ("successes", "trials")])
+                 for p in files for r in st.rocks for g in st.grounds}
+        rows = {r: {g: sum(tally[p, r, g] for p in files).tolist() for g in st.grounds} for r in st.rocks}
+        per_policy = {p: sum(tally[p, r, g] for r in st.rocks for g in st.grounds).tolist() for p in files}
         total = np.array([v for row in rows.values() for v in row.values()]).sum(axis=0)
-        table[method] = {"rocks": rows, "rate": float(total[0] / total[1])}
+        table[method] = {"rocks": rows, "rate": float(total[0] / total[1]), "policies": per_policy}
     return table
 
 
@@ -176,7 +177,9 @@ def write_report(st: TableSettings, result: dict, out_dir: Path, command: str) -
 
     draw(st, result["table"], out_dir / "table.png")
     angles = ", ".join(f"{a}°" for a in RIG_ANGLES_DEG)
-    methods = "\n".join(f"- {m}: " + ", ".join(f"`{p}`" for p in files) for m, files in st.methods.items())
+    methods = "\n".join(["| method | policy file | successes over every cell |", "|---|---|---|"] + [
+        f"| {m} | `{p}` | {k} / {n} ({k / n:.1%}) |" for m in st.methods
+        for p, (k, n) in result["table"][m]["policies"].items()])
     text = [
         "# The paper's real-rock table, in simulation", "",
         "Each cell: the successes of a method's policies x 4 rock positions "
@@ -187,7 +190,8 @@ def write_report(st: TableSettings, result: dict, out_dir: Path, command: str) -
         markdown(st, result["table"]), "",
         f"The paper, on the real rig: PRPD {PAPER_OURS['with DR']:.1%} with DR, "
         f"{PAPER_OURS['without DR']:.1%} without.", "",
-        "![table](table.png)", "", "## Policies", "", methods, "", "## Command", "",
+        "![table](table.png)", "", "## Policies", "", methods, "",
+        "## Command", "",
         f"`{command}` (commit {git_commit()[:12]}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}); the "
         "trials of every cell are in `results.json`.", ""]
     path = out_dir / "README.md"

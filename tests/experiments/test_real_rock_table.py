@@ -41,6 +41,8 @@ def test_a_table_in_the_papers_layout_that_resumes(tmp_path: Path, capsys: pytes
     row = result["table"]["PRPD"]["rocks"]["paper:no4"]
     assert markdown(st, result["table"]).splitlines()[2] == (
         f"| PRPD | 4 | {row['silica_sand'][0]} / {row['plastic_pellets'][0]} | {result['table']['PRPD']['rate']:.1%} |")
+    per_policy = result["table"]["PRPD"]["policies"][POLICY]
+    assert per_policy == [row["silica_sand"][0] + row["plastic_pellets"][0], 8]  # one file: the row's total
     capsys.readouterr()
     again = run_table(st, tmp_path)
     assert again["cells"] == result["cells"] and capsys.readouterr().out == ""  # nothing rerun

@@ -131,7 +131,7 @@ def summarise(st: TableSettings, cells: dict, sha: dict[str, str]) -> dict:
                  for p in files for r in st.rocks for g in st.grounds}
         rows = {r: {g: sum(tally[p, r, g] for p in files).tolist() for g in st.grounds} for r in st.rocks}
         per_policy = {p: sum(tally[p, r, g] for r in st.rocks for g in st.grounds).tolist() for p in files}
-        total = np.array([v for row in rows.values() for v in row.values()]).sum(axis=0)
+        total = sum(tally.values())
         table[method] = {"rocks": rows, "rate": float(total[0] / total[1]), "policies": per_policy}
     return table
 
@@ -177,7 +177,7 @@ def write_report(st: TableSettings, result: dict, out_dir: Path, command: str) -
 
     draw(st, result["table"], out_dir / "table.png")
     angles = ", ".join(f"{a}°" for a in RIG_ANGLES_DEG)
-    methods = "\n".join(["| method | policy file | successes over every cell |", "|---|---|---|"] + [
+    policies = "\n".join(["| method | policy file | successes over every cell |", "|---|---|---|"] + [
         f"| {m} | `{p}` | {k} / {n} ({k / n:.1%}) |" for m in st.methods
         for p, (k, n) in result["table"][m]["policies"].items()])
     text = [
@@ -190,8 +190,7 @@ def write_report(st: TableSettings, result: dict, out_dir: Path, command: str) -
         markdown(st, result["table"]), "",
         f"The paper, on the real rig: PRPD {PAPER_OURS['with DR']:.1%} with DR, "
         f"{PAPER_OURS['without DR']:.1%} without.", "",
-        "![table](table.png)", "", "## Policies", "", methods, "",
-        "## Command", "",
+        "![table](table.png)", "", "## Policies", "", policies, "", "## Command", "",
         f"`{command}` (commit {git_commit()[:12]}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}); the "
         "trials of every cell are in `results.json`.", ""]
     path = out_dir / "README.md"

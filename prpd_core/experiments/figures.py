@@ -2,7 +2,7 @@
 
 - ``learning_time`` (paper fig. learning_time): success against training time and against samples, mean ± std
   over seeds, with each run's final evaluation at the finest Δ as a marker; below, PRPD's training success
-  and α over iterations with its resolution shifts dashed.
+  and α over iterations (each run thin, their mean bold while every run trains) with its shifts dashed.
 - ``cross_resolution`` (paper table compare_achieve_corr_delta10): each group's success per evaluation, as bars.
 - ``rung_samples`` (paper fig. alpha / interval / middle_threshold): boxes of the samples at which each rung's
   target was reached, per group, and the mean training time to there dashed.
@@ -98,8 +98,9 @@ def learning_time(spec: ExperimentSpec, results: list[RunResult], ax_of: Callabl
 
 
 def _alpha_panel(ax: Any, runs: list[RunResult], colour: str, label: str) -> None:
-    """Training success and α per iteration, mean ± std over seeds; α from the first shift on (Δ1 has no
-    previous policy); each run's shifts dashed."""
+    """Training success and α per iteration: each run thin, and their mean ± std bold over the iterations
+    every run has a value at (a mean over the runs still training would jump as runs finish); α from the
+    first shift on (Δ1 has no previous policy); each run's shifts dashed."""
     length = max(len(r.metrics) for r in runs)
     success, alpha = np.full((len(runs), length), np.nan), np.full((len(runs), length), np.nan)
     for i, r in enumerate(runs):
@@ -110,13 +111,17 @@ def _alpha_panel(ax: Any, runs: list[RunResult], colour: str, label: str) -> Non
                 ax.axvline(rec["iteration"], color=colour, ls="--", lw=0.8, alpha=0.5)
     it = np.arange(length)
     for values, style, what in ((success, "-", "training success"), (alpha, ":", "α")):
-        count = np.sum(~np.isnan(values), axis=0)
-        if not count.any():
+        if np.isnan(values).all():
             continue
-        mean = np.nansum(values, axis=0) / np.maximum(count, 1)
-        std = np.sqrt(np.nansum((values - mean) ** 2, axis=0) / np.maximum(count, 1))
-        mean[count == 0] = np.nan
-        ax.plot(it, mean, style, color=colour, label=f"{label}: {what}")
+        for row in values:
+            ax.plot(it, row, style, color=colour, lw=0.5, alpha=0.35)
+        every = ~np.isnan(values).any(axis=0)
+        if not every.any():
+            continue
+        mean = np.where(every, values.mean(axis=0), np.nan)
+        std = np.where(every, values.std(axis=0), np.nan)
+        ax.plot(it, mean, style, color=colour, lw=1.5,
+                label=f"{label}: {what}, mean of {len(runs)} runs while all train (thin: each run)")
         ax.fill_between(it, mean - std, mean + std, color=colour, alpha=0.12, lw=0)
     _legend(ax, fontsize=7, loc="lower right")
 

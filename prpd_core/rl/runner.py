@@ -197,6 +197,7 @@ class Runner:
             self.env, self.env_resolution = probe, self.scheduler.resolution
         else:
             self._close(probe)
+        start_record.update(self._retire_previous_end(fresh=resume_iteration is None))
         self._write_run_info(resumed=resume_iteration is not None, start_record=start_record)
         self.metrics = MetricsLog(self.out_dir, cfg.log.tensorboard, resume_iteration)
 
@@ -226,6 +227,27 @@ class Runner:
             env.close()
 
     # -- files ----------------------------------------------------------------------------------
+    def _retire_previous_end(self, fresh: bool) -> dict[str, Any]:
+        """Remove the ``summary.json`` of an earlier end of the run in ``out_dir`` (a resume with a raised budget,
+        or a fresh start in an old run's folder), and on a fresh start the old run's ``policy.npz``: while this
+        start trains, the folder holds no result that is not its own (an experiment driver reads a summary as
+        "finished"). What they said goes into this start's ``run_info.json`` record."""
+        record: dict[str, Any] = {}
+        summary = self.out_dir / "summary.json"
+        if summary.is_file():
+            try:
+                old = json.loads(summary.read_text())
+            except ValueError:
+                old = {}
+            keys = ("finished", "iterations", "samples", "wall_s", "stop_reason")
+            record["previous_summary"] = {k: old.get(k) for k in keys} if isinstance(old, dict) else {}
+            summary.unlink()
+        policy = self.out_dir / POLICY
+        if fresh and policy.is_file():
+            record["previous_policy_sha256"] = hashlib.sha256(policy.read_bytes()).hexdigest()
+            policy.unlink()
+        return record
+
     def _write_run_info(self, resumed: bool, start_record: dict[str, Any]) -> None:
         (self.out_dir / "config.yaml").write_text(yaml.safe_dump(self.cfg.to_dict(), sort_keys=False))
         info_path = self.out_dir / "run_info.json"

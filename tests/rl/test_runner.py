@@ -163,12 +163,30 @@ def test_resume_refuses_corrupt_checkpoint_and_other_config(tmp_path) -> None:
 def test_resume_may_extend_the_budget(tmp_path) -> None:
     """A stopped run continues with a larger max_iterations; the change is recorded in run_info.json."""
     Runner(toy_config(schedule={"max_iterations": 3}), tmp_path).train()
-    result = Runner(toy_config(schedule={"max_iterations": 5}), tmp_path, resume=True).train()
+    policy = (tmp_path / "policy.npz").read_bytes()
+    runner = Runner(toy_config(schedule={"max_iterations": 5}), tmp_path, resume=True)
+    assert not (tmp_path / "summary.json").exists()  # not finished while it trains on (a driver reads it so)
+    assert (tmp_path / "policy.npz").read_bytes() == policy  # the run's own policy so far stays
+    result = runner.train()
     assert result.iterations == 5
+    assert json.loads((tmp_path / "summary.json").read_text())["iterations"] == 5
     assert [r["iteration"] for r in read_metrics(tmp_path / "metrics.jsonl")] == list(range(5))
     starts = json.loads((tmp_path / "run_info.json").read_text())["starts"]
     assert "budget_change" not in starts[0]
     assert starts[1]["budget_change"] == {"max_iterations": [3, 5]}
+    assert starts[1]["previous_summary"]["iterations"] == 3
+
+
+def test_a_fresh_start_in_an_old_runs_folder_keeps_none_of_its_results(tmp_path) -> None:
+    """An archived run (summary and policy, no checkpoint) whose budget was raised trains again from 0: its
+    summary and policy go at the start, and this start's record says what they were."""
+    Runner(toy_config(schedule={"max_iterations": 2}), tmp_path).train()
+    (tmp_path / "checkpoint.pt").unlink()
+    Runner(toy_config(schedule={"max_iterations": 3}), tmp_path)
+    assert not (tmp_path / "summary.json").exists() and not (tmp_path / "policy.npz").exists()
+    start = json.loads((tmp_path / "run_info.json").read_text())["starts"][-1]
+    assert start["iteration"] == 0 and start["previous_summary"]["iterations"] == 2
+    assert len(start["previous_policy_sha256"]) == 64
 
 
 def test_lstm_variant_runs_and_round_trips(tmp_path) -> None:

@@ -21,6 +21,10 @@ env:
       plate_height: 0.08
       plate_thickness: 0.006
     rock: random
+    rock_density: 0.0
+    rock_mass: 0.0
+    ground: silica_sand
+    bucket_starts: []
 schedule:
   mode: prpd
   ladder:
@@ -30,11 +34,13 @@ schedule:
   middle_target: 0.9
   final_target: 0.95
   fixed_resolution: null
-  max_iterations: 400
+  max_iterations: 1000
   max_samples: 0
   max_wall_s: 7200.0
   final_test: evaluation
   final_test_episodes: 100
+  auto_interval: false
+  probe_episodes: 32
 ppo:
   num_steps: 128
   num_epochs: 5
@@ -62,6 +68,7 @@ transfer:
   - 128
   - 128
 policy:
+  algo: ppo
   arch: mlp
   hidden:
   - 256
@@ -71,6 +78,27 @@ policy:
   activation: elu
   init_std: 1.0
   obs_history: 1
+offpolicy:
+  buffer_size: 1000000
+  batch_size: 512
+  updates_per_step: 1.0
+  actor_lr: 0.0003
+  critic_lr: 0.0003
+  temperature_lr: 0.0003
+  init_temperature: 1.0
+  tau: 0.005
+  critic_hidden:
+  - 256
+  - 256
+  num_critics: 0
+  redq_subset: 2
+  tqc_quantiles: 25
+  tqc_drop: 2
+  esac_mask: 0.5
+  iql_expectile: 0.7
+  iql_beta: 3.0
+  update_threads: 0
+  replay_old_weight: 1.0
 warm_start:
   checkpoint: null
   std: null

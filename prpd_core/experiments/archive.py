@@ -6,12 +6,14 @@
 gzipped. An interrupted run (``--partial``) goes to ``GROUP-seedN-partial/`` with its checkpoint, so that another
 machine can resume it. ``restore`` unpacks these into an empty (or older) run folder, after which ``report``
 rebuilds the report and ``run`` resumes a partial run. Runs of a ``from:`` group belong to the other spec.
+``PeriodicArchive`` does the same for the driver (``run --archive-every``) while its runs go on.
 """
 
 from __future__ import annotations
 
 import gzip
 import shutil
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,7 +40,8 @@ def own_jobs(spec: ExperimentSpec, runs_root: Path) -> list[RunJob]:
 
 
 def data_dir(job: RunJob, data_root: Path, partial: bool = False) -> Path:
-    return data_root / f"{job.group}-seed{job.seed}{PARTIAL_SUFFIX if partial else ''}"
+    """``data_root/GROUP-seedN[-partial]`` of the run's own folder (a ``from:`` group's: the other spec's group)."""
+    return data_root / f"{job.run_dir.parent.name}-{job.run_dir.name}{PARTIAL_SUFFIX if partial else ''}"
 
 
 def _iterations(records_path: Path) -> int:
@@ -52,28 +55,63 @@ def _iterations(records_path: Path) -> int:
 
 def archive(spec: ExperimentSpec, runs_root: Path, data_root: Path, partial: bool = False) -> list[Archived]:
     """Copy every finished run (and with ``partial`` every interrupted one) of ``spec`` under ``data_root``."""
+    return [a for job in own_jobs(spec, runs_root) if (a := _archive_run(job, data_root, partial)) is not None]
+
+
+def archive_runs(jobs: list[RunJob], runs_root: Path, reports_root: Path, partial: bool = False) -> list[Archived]:
+    """``archive`` of the given runs, each into ``reports_root/OWNER/data/`` where OWNER is the spec whose folder
+    holds it (a ``from:`` group's runs go to the other spec's archive)."""
     out = []
-    for job in own_jobs(spec, runs_root):
-        state = rundir.assess(job).state
-        if state in (rundir.DONE, rundir.EVALUATE):
-            dest, files = data_dir(job, data_root), [*KEPT, *(p.name for p in job.run_dir.glob("eval_*.json"))]
-            shutil.rmtree(data_dir(job, data_root, partial=True), ignore_errors=True)  # superseded
-            action = "archived"
-        elif state == rundir.RESUME and partial:
-            dest, files, action = data_dir(job, data_root, partial=True), ["config.yaml", rundir.RUN_INFO,
-                                                                           CHECKPOINT], "partial"
-        else:
-            continue
-        dest.mkdir(parents=True, exist_ok=True)
-        for name in files:
-            if (job.run_dir / name).is_file():
-                shutil.copy2(job.run_dir / name, dest / name)
-        if (job.run_dir / rundir.METRICS).is_file():
-            with ((job.run_dir / rundir.METRICS).open("rb") as src, (dest / f"{rundir.METRICS}.gz").open("wb") as raw,
-                  gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as gz):  # the same bytes, same run
-                shutil.copyfileobj(src, gz)
-        out.append(Archived(job.name, action, str(dest)))
+    for job in jobs:
+        owner = job.run_dir.relative_to(runs_root).parts[0]
+        if (done := _archive_run(job, reports_root / owner / "data", partial)) is not None:
+            out.append(done)
     return out
+
+
+def _archive_run(job: RunJob, data_root: Path, partial: bool) -> Archived | None:
+    state = rundir.assess(job).state
+    if state in (rundir.DONE, rundir.EVALUATE):
+        dest, files = data_dir(job, data_root), [*KEPT, *(p.name for p in job.run_dir.glob("eval_*.json"))]
+        shutil.rmtree(data_dir(job, data_root, partial=True), ignore_errors=True)  # superseded
+        action = "archived"
+    elif state == rundir.RESUME and partial:
+        dest, files, action = data_dir(job, data_root, partial=True), ["config.yaml", rundir.RUN_INFO,
+                                                                       CHECKPOINT], "partial"
+    else:
+        return None
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in files:
+        if (job.run_dir / name).is_file():
+            shutil.copy2(job.run_dir / name, dest / name)
+    if (job.run_dir / rundir.METRICS).is_file():
+        with ((job.run_dir / rundir.METRICS).open("rb") as src, (dest / f"{rundir.METRICS}.gz").open("wb") as raw,
+              gzip.GzipFile(filename="", mode="wb", fileobj=raw, mtime=0) as gz):  # the same bytes, same run
+            shutil.copyfileobj(src, gz)
+    return Archived(job.name, action, str(dest))
+
+
+class PeriodicArchive:
+    """``archive_runs(..., partial=True)`` of a driver's runs every ``every_s`` seconds (``save(force=True)`` at
+    its end), so that a checkout holds each finished run and the latest checkpoint of each running one if the
+    machine goes. A failed copy is reported and the runs go on."""
+
+    def __init__(self, jobs: list[RunJob], runs_root: Path, reports_root: Path, every_s: float) -> None:
+        self.jobs, self.runs_root, self.reports_root, self.every_s = jobs, runs_root, reports_root, every_s
+        self.last = time.monotonic()
+
+    def save(self, force: bool = False) -> str | None:
+        """Archive now if ``every_s`` has passed (or ``force``); returns the line to print, None if not due."""
+        if not force and time.monotonic() - self.last < self.every_s:
+            return None
+        self.last = time.monotonic()
+        try:
+            done = archive_runs(self.jobs, self.runs_root, self.reports_root, partial=True)
+        except OSError as exc:
+            return f"archive: failed ({exc}); the runs go on"
+        kinds = {k: sum(a.action == k for a in done) for k in ("archived", "partial")}
+        return (f"archive: {kinds['archived']} finished, {kinds['partial']} checkpoints of unfinished runs into "
+                f"{self.reports_root}/*/data/ (commit them to keep them)")
 
 
 def restore(spec: ExperimentSpec, runs_root: Path, data_root: Path) -> list[Archived]:

@@ -7,6 +7,7 @@ import shlex
 from collections import Counter
 from pathlib import Path
 
+from prpd_core.errors import PrpdError
 from prpd_core.experiments.spec import REPORT_DIR, RUNS_DIR, SPEC_DIR, load_spec, spec_names
 
 
@@ -43,6 +44,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      "others wait for a later call (default: every run, seed-major)")
     run.add_argument("--every", type=float, default=30.0, metavar="SECONDS",
                      help="seconds between progress lines when stdout is not a terminal (default 30)")
+    run.add_argument("--archive-every", type=float, default=None, metavar="SECONDS",
+                     help="also copy the finished runs and the latest checkpoints of the others into the reports "
+                     "folder (as `archive --partial`; a `from:` group's runs into its own spec's) every SECONDS "
+                     "and when the driver ends, so that a checkout keeps them if the machine goes (default: off)")
+    run.add_argument("--out", type=Path, default=REPORT_DIR,
+                     help="reports folder of --archive-every (default: docs/experiments/)")
     run.set_defaults(func=cmd_run)
 
     reported = argparse.ArgumentParser(add_help=False)  # a spec and its reports folder
@@ -118,7 +125,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     spec = load_spec(args.name, args.specs)
     only = [n.strip() for n in args.only.split(",") if n.strip()] if args.only else None
-    outcomes = run_experiment(spec, args.runs, args.address, args.every, only=only)
+    if args.archive_every is not None and args.archive_every <= 0:
+        raise PrpdError(f"--archive-every: {args.archive_every:g} s: give a positive number of seconds")
+    outcomes = run_experiment(spec, args.runs, args.address, args.every, only=only, archive_every=args.archive_every,
+                              reports_root=args.out)
     return int(any(o.state != "done" for o in outcomes))
 
 

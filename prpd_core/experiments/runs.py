@@ -4,7 +4,9 @@ Each run asks Ray for as many CPUs as it occupies (``RunJob.cores``: its simulat
 toy task), so Ray starts as many at once as the machine's (or each node's) cores allow. Runs that are already
 done are not submitted; the others train or resume in their task (``task.execute``). A run that fails is
 reported with its log's last lines and the others go on; Ctrl-C stops every task, and the next ``run``
-resumes the interrupted ones from their checkpoints. Ray is started with usage stats and the dashboard off.
+resumes the interrupted ones from their checkpoints. With ``archive_every`` the driver also copies its finished
+runs and the checkpoints of the others into the reports folder every so many seconds and at its end
+(``archive.PeriodicArchive``). Ray is started with usage stats and the dashboard off.
 """
 
 from __future__ import annotations
@@ -21,8 +23,9 @@ from typing import TextIO
 from prpd_core import source_identity
 from prpd_core.errors import PrpdError
 from prpd_core.experiments import rundir
+from prpd_core.experiments.archive import PeriodicArchive
 from prpd_core.experiments.progress import Board
-from prpd_core.experiments.spec import ExperimentSpec, RunJob
+from prpd_core.experiments.spec import REPORT_DIR, ExperimentSpec, RunJob
 from prpd_core.experiments.task import Outcome, execute
 from prpd_core.machine import machine_cores
 
@@ -97,9 +100,10 @@ def select_jobs(jobs: list[RunJob], only: list[str] | None) -> list[RunJob]:
 
 
 def run_experiment(spec: ExperimentSpec, runs_root: Path, address: str | None = None, every_s: float = 30.0,
-                   stream: TextIO | None = None, only: list[str] | None = None) -> list[Outcome]:
+                   stream: TextIO | None = None, only: list[str] | None = None, archive_every: float | None = None,
+                   reports_root: Path = REPORT_DIR) -> list[Outcome]:
     """Run what ``spec`` still needs (of the runs ``only`` names, if given); returns the outcome of every run
-    that was attempted."""
+    that was attempted. With ``archive_every`` (seconds) the runs are archived into ``reports_root`` as they go."""
     stream = stream or sys.stdout
     if address is not None:
         _check_reachable(address)
@@ -114,15 +118,21 @@ def run_experiment(spec: ExperimentSpec, runs_root: Path, address: str | None = 
             _print_outcome(outcomes[-1], job, stream)
     todo = [job for job, found in assessed if found.state in (rundir.EVALUATE, rundir.RESUME, rundir.NEW)]
     if todo:
-        outcomes += _run_on_ray(spec, todo, runs_root, address, every_s, stream)
+        saver = None if archive_every is None else PeriodicArchive(todo, runs_root, reports_root, archive_every)
+        outcomes += _run_on_ray(spec, todo, runs_root, address, every_s, stream, saver)
     failed = [o.name for o in outcomes if o.state != "done"]
     if failed:
         print(f"failed: {', '.join(failed)} (each log is train.log in its run folder)", file=stream, flush=True)
     return outcomes
 
 
+def _save(saver: PeriodicArchive | None, stream: TextIO, force: bool = False) -> None:
+    if saver is not None and (line := saver.save(force)) is not None:
+        print(line, file=stream, flush=True)
+
+
 def _run_on_ray(spec: ExperimentSpec, todo: list[RunJob], runs_root: Path, address: str | None, every_s: float,
-                stream: TextIO) -> list[Outcome]:
+                stream: TextIO, saver: PeriodicArchive | None) -> list[Outcome]:
     _connect(address)
     import ray
 
@@ -157,6 +167,7 @@ def _run_on_ray(spec: ExperimentSpec, todo: list[RunJob], runs_root: Path, addre
                     board.finished(job.name, failed=outcome.state != "done")
                     _print_outcome(outcome, job, stream)
                 board.update()
+                _save(saver, stream)
     except KeyboardInterrupt:
         for ref in refs:
             ray.cancel(ref, force=True)
@@ -166,6 +177,7 @@ def _run_on_ray(spec: ExperimentSpec, todo: list[RunJob], runs_root: Path, addre
     finally:
         ray.shutdown()
         marker.unlink(missing_ok=True)
+        _save(saver, stream, force=True)
     failed = sum(o.state != "done" for o in outcomes)
     print(f"experiment {spec.name}: {len(outcomes) - failed} runs done, {failed} failed in "
           f"{(time.monotonic() - t0) / 60:.1f} min", file=stream, flush=True)

@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from prpd_core.experiments import task
+from prpd_core.experiments.archive import archive_runs
 from prpd_core.experiments.runs import run_experiment
 from prpd_core.experiments.spec import REPO, load_spec
 from tests.experiments.conftest import TOY_BASE, experiment, write_spec
@@ -129,8 +130,9 @@ def test_an_interrupted_run_resumes_from_its_checkpoint(specs: Path, tmp_path: P
                "  log: {checkpoint_interval: 2}\nruns:\n  only: {}\n"
                "report: {table: [runs, iterations], figure: learning_time}\n")
     runs, run = tmp_path / "runs", tmp_path / "runs" / "long" / "only" / "seed0"
+    kept = ("--archive-every", "3600", "--out", str(tmp_path / "kept"))  # an archive at the driver's end only
     driver = subprocess.Popen([sys.executable, "-m", "prpd_core.cli", "experiment", "run", "long", "--specs",
-                               str(specs), "--runs", str(runs)], cwd=REPO, stdout=subprocess.PIPE,
+                               str(specs), "--runs", str(runs), *kept], cwd=REPO, stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True)
     try:
         _wait_for(run / "checkpoint.pt", timeout=60)
@@ -139,18 +141,36 @@ def test_an_interrupted_run_resumes_from_its_checkpoint(specs: Path, tmp_path: P
         output = driver.communicate(timeout=60)[0]
     assert driver.returncode == 130, output
     assert "interrupted: 1 runs stopped" in output and not (run / "summary.json").exists()
+    assert "archive: 0 finished, 1 checkpoints of unfinished runs" in output
+    partial = tmp_path / "kept" / "long" / "data" / "only-seed0-partial"
+    assert (partial / "checkpoint.pt").read_bytes() == (run / "checkpoint.pt").read_bytes()
     assert experiment("report", "long", "--specs", str(specs), "--runs", str(runs), "--out", str(tmp_path)) == 0
     assert "- `only/seed0`: stopped at iteration" in (tmp_path / "long" / "README.md").read_text()
     capsys.readouterr()
 
-    assert experiment("run", "long", "--specs", str(specs), "--runs", str(runs)) == 0
-    assert "1 runs: 0 done, 0 evaluate, 1 resume, 0 new" in capsys.readouterr().out
+    assert experiment("run", "long", "--specs", str(specs), "--runs", str(runs), *kept) == 0
+    out = capsys.readouterr().out
+    assert "1 runs: 0 done, 0 evaluate, 1 resume, 0 new" in out and "archive: 1 finished, 0 checkpoints" in out
+    assert (partial.with_name("only-seed0") / "summary.json").is_file() and not partial.exists()  # superseded
     starts = json.loads((run / "run_info.json").read_text())["starts"]
     assert len(starts) == 2 and starts[1]["iteration"] > 0  # the second start continued the checkpoint's run
     iterations = [json.loads(ln)["iteration"] for ln in (run / "metrics.jsonl").read_text().splitlines()]
     summary = json.loads((run / "summary.json").read_text())
     assert iterations == list(range(summary["iterations"]))
     assert "=== only/seed0: resume" in (run / "train.log").read_text()
+
+
+def test_runs_of_a_from_group_are_archived_into_their_own_spec(toy_runs: tuple[Path, str], specs: Path,
+                                                               tmp_path: Path) -> None:
+    runs, _ = toy_runs
+    write_spec(specs, "toy_two_runs", (REPO / "experiments" / "toy_two_runs.yaml").read_text())
+    write_spec(specs, "borrows", TOY_BASE + "runs:\n  theirs: {from: toy_two_runs/prpd}\n  mine: {}\n"
+               "report: {table: [runs], figure: learning_time}\n")
+    jobs = load_spec("borrows", specs).jobs(runs)
+    done = archive_runs(jobs, runs, tmp_path)
+    assert [(a.run, a.action) for a in done] == [("theirs/seed0", "archived")]  # "mine" has not run
+    assert (tmp_path / "toy_two_runs" / "data" / "prpd-seed0" / "summary.json").is_file()
+    assert not (tmp_path / "borrows").exists()
 
 
 def test_list_shows_what_each_spec_still_needs(toy_runs: tuple[Path, str], capsys: pytest.CaptureFixture) -> None:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prpd_core.experiments import periodic_stop, ratio, rundir
+from prpd_core.experiments import drop, periodic_stop, ratio, rundir
 from prpd_core.experiments.figures import draw
 from prpd_core.experiments.pooled_time import pooled_times
 from prpd_core.experiments.spec import REPO, Evaluation, ExperimentSpec, RunJob
@@ -213,6 +213,19 @@ def ratio_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str]:
             "", *ratio.markdown(labels[of], labels[to], redone[of], redone[to]), ""]
 
 
+def drop_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str]:
+    """The drop section, when the spec asks for one (``report.drop``)."""
+    if spec.drop is None:
+        return []
+    labels = {g.name: g.label for g in spec.groups}
+
+    def rates(group: str, ev: Evaluation) -> list[float]:
+        return [r.evals[ev]["success_rate"] for r in results if r.job.group == group and r.finished and ev in r.evals]
+
+    rows = [(ev.label, rates(spec.drop.start, ev), rates(spec.drop.end, ev)) for ev in spec.evaluations]
+    return drop.markdown(labels[spec.drop.start], labels[spec.drop.end], rows, spec.drop.paper)
+
+
 def write_report(spec: ExperimentSpec, runs_root: Path, out_dir: Path, command: str, run_command: str) -> Path:
     """Write ``out_dir/README.md`` and ``out_dir/NAME.png``; returns the README's path."""
     from prpd_core.provenance import git_commit
@@ -238,6 +251,7 @@ def write_report(spec: ExperimentSpec, runs_root: Path, out_dir: Path, command: 
         final_test_line(spec), "",
         *([line, ""] if (line := load_line(results)) else []),
         *ratio_lines(spec, results),
+        *drop_lines(spec, results),
         f"![{spec.name}]({figure.name})", "",
         "## Missing", "", *(missing or ["Nothing: every run and evaluation is there."]), "",
         "## Commands", "",

@@ -16,6 +16,7 @@ from typing import Any
 import yaml
 
 from prpd_core.errors import PrpdError
+from prpd_core.experiments.drop import DropSpec
 from prpd_core.rl.config import DR_PROFILES, RunConfig, config_from_dict, is_dr_profile, merge_config, read_config_data
 from prpd_core.rl.tasks import resolve_task
 from prpd_core.values import is_count, is_number
@@ -30,7 +31,7 @@ GROUP_KEYS = ("label", "seeds", "overlay", "from")
 EVAL_OVERRIDES = ("backend", "rock", "ground")
 """An evaluation's optional keys: what it runs other than the run trained on (``prpd eval``'s options)."""
 EVAL_KEYS = ("resolution", "episodes", "dr", "seed", *EVAL_OVERRIDES)
-REPORT_KEYS = ("table", "figure", "sweep", "ratio")
+REPORT_KEYS = ("table", "figure", "sweep", "ratio", "drop")
 COLUMNS = ("runs", "reached", "iterations", "samples", "wall_h", "rung_samples", "evaluations")
 """Table columns a report may ask for (prpd_core/experiments/report.py)."""
 FIGURES = ("learning_time", "cross_resolution", "rung_samples", "sweep")
@@ -128,6 +129,8 @@ class ExperimentSpec:
     sweep: list[str] = field(default_factory=list)
     ratio: tuple[str, str] | None = None
     """(slower group, faster group): the report gives the ratio of their mean time and samples to target."""
+    drop: DropSpec | None = None
+    """The report gives the drop in each evaluation's success from one group to another (``drop.py``)."""
 
     def jobs(self, runs_root: Path) -> list[RunJob]:
         """Every run, seed-major (each group's first seed, then each group's second, ...): early results cover
@@ -227,9 +230,12 @@ class _Parser:
             raise self.fail("report.sweep goes with report.figure 'sweep', and only with it")
         sweep = self.sweep(report["sweep"], groups) if figure == "sweep" else []
         ratio = self.ratio(report["ratio"], groups) if "ratio" in report else None
+        drop = self.drop(report["drop"], groups) if "drop" in report else None
+        if drop is not None and not evaluations:
+            raise self.fail("report.drop compares evaluations but the spec has none")
         return ExperimentSpec(self.name, path, self.text("description", data["description"]),
                               self.text("paper", data["paper"]) if "paper" in data else "", groups, evaluations,
-                              table, figure, sweep, ratio)
+                              table, figure, sweep, ratio, drop)
 
     def base(self, text: str) -> dict:
         """The base config as a mapping (its own ``base:`` chain merged in), from the repository root."""
@@ -317,6 +323,23 @@ class _Parser:
             raise self.fail(f"report.ratio must be [GROUP, OTHER_GROUP] of this spec's groups ({', '.join(names)}), "
                             f"got {value!r}")
         return value[0], value[1]
+
+    def drop(self, value: Any, groups: list[RunGroup]) -> DropSpec:
+        """``{from: GROUP, to: OTHER_GROUP, paper: [FROM_RATE, TO_RATE]}`` (``paper`` optional, rates in [0, 1])."""
+        entry = self.mapping("report.drop", value, ("from", "to", "paper"), ("from", "to"))
+        names = [g.name for g in groups]
+        start, end = entry["from"], entry["to"]
+        if start not in names or end not in names or start == end:
+            raise self.fail(f"report.drop: from and to must be two different groups of this spec ({', '.join(names)}), "
+                            f"got {start!r} and {end!r}")
+        paper = entry.get("paper")
+        if paper is not None:
+            rates = isinstance(paper, list) and len(paper) == 2 and all(is_number(r) and 0 <= r <= 1 for r in paper)
+            if not rates:
+                raise self.fail(f"report.drop.paper must be [FROM_RATE, TO_RATE], success rates in [0, 1]; "
+                                f"got {paper!r}")
+            paper = (float(paper[0]), float(paper[1]))
+        return DropSpec(start, end, paper)
 
     def sweep(self, value: Any, groups: list[RunGroup]) -> list[str]:
         """Dotted config keys the 'sweep' figure puts on its x axes; each must exist in the run configs."""

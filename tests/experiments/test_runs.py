@@ -173,6 +173,23 @@ def test_runs_of_a_from_group_are_archived_into_their_own_spec(toy_runs: tuple[P
     assert not (tmp_path / "borrows").exists()
 
 
+def test_a_report_gives_the_drop_in_success_between_two_groups(toy_runs: tuple[Path, str], specs: Path,
+                                                               tmp_path: Path) -> None:
+    runs, _ = toy_runs
+    write_spec(specs, "toy_two_runs", (REPO / "experiments" / "toy_two_runs.yaml").read_text())
+    write_spec(specs, "gap", TOY_BASE + "runs:\n  a: {from: toy_two_runs/prpd, label: A}\n"
+               "  b: {from: toy_two_runs/fixed20, label: B}\nevaluations: [{resolution: finest, episodes: 32}]\n"
+               "report: {table: [runs], figure: learning_time, drop: {from: a, to: b, paper: [0.9, 0.5]}}\n")
+    assert experiment("report", "gap", "--specs", str(specs), "--runs", str(runs), "--out", str(tmp_path)) == 0
+    lines = (tmp_path / "gap" / "README.md").read_text().splitlines()
+    rates = [json.loads((runs / "toy_two_runs" / g / "seed0" / "eval_d20_paper_32ep_seed12345.json").read_text())
+             ["success_rate"] for g in ("prpd", "fixed20")]
+    assert "## Drop in success from A to B" in lines
+    assert (f"| success at finest Δ (paper DR, 32 ep.) | {100 * rates[0]:.1f} % (n=1) | {100 * rates[1]:.1f} % (n=1) | "
+            f"**{100 * (rates[0] - rates[1]):+.1f}** |") in lines
+    assert "| the paper (what the report mirrors) | 90.0 % | 50.0 % | +40.0 |" in lines
+
+
 def test_list_shows_what_each_spec_still_needs(toy_runs: tuple[Path, str], capsys: pytest.CaptureFixture) -> None:
     runs, _ = toy_runs
     assert experiment("list", "--runs", str(runs)) == 0

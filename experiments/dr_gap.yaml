@@ -22,6 +22,6 @@ evaluations:
   - {resolution: finest, episodes: 100, dr: paper, seed: 12345, rock: "paper:no7"}
 report:
   table: [runs, reached, samples, wall_h, evaluations]
-  figure: cross_resolution
+  figure: drop
   ratio: [nodr, dr]   # how much longer (or shorter) training without DR takes to its own target
   drop: {from: dr, to: nodr, paper: [0.881, 0.517]}   # per evaluation, beside the paper's real-rig rates

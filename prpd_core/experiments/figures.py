@@ -4,6 +4,8 @@
   over seeds, with each run's final evaluation at the finest Δ as a marker; below, PRPD's training success
   and α over iterations (each run thin, their mean bold while every run trains) with its shifts dashed.
 - ``cross_resolution`` (paper table compare_achieve_corr_delta10): each group's success per evaluation, as bars.
+- ``drop`` (paper table real-rock, issue 19's DR gap): the evaluations side by side, each group's success as a
+  bar with its seeds as dots, and the paper's pair (``report.drop.paper``) hatched at the end.
 - ``rung_samples`` (paper fig. alpha / interval / middle_threshold): boxes of the samples at which each rung's
   target was reached, per group, and the mean training time to there dashed.
 - ``sweep`` (paper fig. divide-partition, loss scale): samples and time to the final target against each
@@ -14,6 +16,7 @@ Runs still going or interrupted are drawn as far as their metrics go.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -149,6 +152,41 @@ def cross_resolution(spec: ExperimentSpec, results: list[RunResult], ax_of: Call
     _legend(ax, fontsize=8, loc="upper left")
 
 
+def _short_label(ev: Any) -> str:
+    """What sets an evaluation apart, on lines: its DR and its other engine, ground or rock."""
+    return "\n".join([f"{ev.dr} DR", *ev.overrides.values()])
+
+
+def drop(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable[[str], Any]) -> None:
+    ax = ax_of("main")
+    groups = _by_group(spec, results)
+    width = 0.8 / max(len(groups), 1)
+    paper = spec.drop.paper if spec.drop is not None else None
+    for k, ((group, runs), colour) in enumerate(zip(groups, _colours(), strict=False)):
+        offset = (k - (len(groups) - 1) / 2) * width
+        xs, means = [], []
+        for i, ev in enumerate(spec.evaluations):
+            values = [r.evals[ev]["success_rate"] for r in runs if ev in r.evals]
+            if values:
+                xs.append(i + offset)
+                means.append(float(np.mean(values)))
+                ax.scatter([i + offset] * len(values), values, s=12, color="black", zorder=3)
+                ax.annotate(f"{means[-1]:.2f}", (xs[-1], means[-1]), ha="center", va="bottom", fontsize=7,
+                            xytext=(0, 2), textcoords="offset points")
+        ax.bar(xs, means, width * 0.95, color=colour, label=group.label)
+        if paper is not None and group.name in (spec.drop.start, spec.drop.end):
+            rate = paper[0] if group.name == spec.drop.start else paper[1]
+            x = len(spec.evaluations) + offset
+            ax.bar([x], [rate], width * 0.95, color=colour, hatch="//", edgecolor="white")
+            ax.annotate(f"{rate:.2f}", (x, rate), ha="center", va="bottom", fontsize=7, xytext=(0, 2),
+                        textcoords="offset points")
+    ticks = [_short_label(ev) for ev in spec.evaluations] + (["the paper\n(hatched)"] if paper is not None else [])
+    ax.set_xticks(range(len(ticks)), ticks, fontsize=8)
+    ax.set_ylabel("success rate (bar: mean over seeds, dots: seeds)")
+    ax.set_ylim(0, 1.1)
+    _legend(ax, fontsize=8, loc="lower left")
+
+
 def _reach_points(result: RunResult) -> dict[float, tuple[float, float]]:
     """Rung -> (samples in M, hours) when the run reached that rung's target (its shift or its end)."""
     return {r["resolution"]: (r["samples"] / 1e6, r["wall_s"] / 3600) for r in result.metrics
@@ -236,6 +274,7 @@ def _colours() -> list[str]:
 LAYOUTS: dict[str, tuple[Callable[..., None], Callable[[ExperimentSpec], list[list[str]]]]] = {
     "learning_time": (learning_time, lambda s: [["time", "samples"], ["alpha", "alpha"]]),
     "cross_resolution": (cross_resolution, lambda s: [["main"]]),
+    "drop": (drop, lambda s: [["main", "main"]]),  # one panel, twice as wide: an evaluation per bar pair
     "rung_samples": (rung_samples, lambda s: [["main"]]),
     "sweep": (sweep, lambda s: [list(s.sweep)]),
 }
@@ -256,7 +295,8 @@ def draw(spec: ExperimentSpec, results: list[RunResult], path: Path) -> None:
     for ax in axes.values():
         ax.grid(alpha=0.3)
     finished = sum(r.finished for r in results)
-    fig.suptitle(f"{spec.name}: {spec.description}\n{finished} of {len(results)} runs finished", fontsize=10)
+    title = textwrap.fill(f"{spec.name}: {spec.description}", width=85 * len(rows[0]))
+    fig.suptitle(f"{title}\n{finished} of {len(results)} runs finished", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

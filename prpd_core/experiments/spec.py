@@ -34,7 +34,7 @@ EVAL_KEYS = ("resolution", "episodes", "dr", "seed", *EVAL_OVERRIDES)
 REPORT_KEYS = ("table", "figure", "sweep", "ratio", "drop")
 COLUMNS = ("runs", "reached", "iterations", "samples", "wall_h", "rung_samples", "evaluations")
 """Table columns a report may ask for (prpd_core/experiments/report.py)."""
-FIGURES = ("learning_time", "cross_resolution", "rung_samples", "sweep")
+FIGURES = ("learning_time", "cross_resolution", "drop", "rung_samples", "sweep")
 """Figures a report may draw (prpd_core/experiments/figures.py)."""
 NAMED_RESOLUTIONS = ("own", "finest")
 _NAME = re.compile(r"[A-Za-z0-9_-]+")

@@ -1,5 +1,6 @@
-"""The learning-time figure's iteration panel: the mean over seeds covers only the iterations every run has,
-so a run that finishes early does not make the mean jump (no training, no Ray)."""
+"""The report figures without training or Ray: the learning-time figure's iteration panel (the mean over seeds
+covers only the iterations every run has, so a run that finishes early does not make the mean jump) and the drop
+figure's bars."""
 
 from __future__ import annotations
 
@@ -31,3 +32,24 @@ def test_mean_stops_where_the_first_run_ends() -> None:
     alpha = next(line for line in ax.lines if line.get_label().startswith("PRPD: α"))
     a = np.asarray(alpha.get_ydata(), dtype=float)
     assert np.isnan(a[:2]).all() and a[2] == 0.1 and np.isnan(a[3:]).all()  # both shifted by iteration 2
+
+
+def test_drop_figure_has_a_bar_pair_per_evaluation_and_the_papers_pair_hatched() -> None:
+    from prpd_core.experiments.drop import DropSpec
+    from prpd_core.experiments.spec import Evaluation
+
+    plain, pybullet = Evaluation(resolution=30.0, episodes=100), Evaluation(resolution=30.0, backend="pybullet")
+    groups = [SimpleNamespace(name="dr", label="with DR"), SimpleNamespace(name="nodr", label="w/o DR")]
+    spec = SimpleNamespace(groups=groups, evaluations=[plain, pybullet], drop=DropSpec("dr", "nodr", (0.881, 0.517)))
+
+    def result(group: str, rates: dict) -> SimpleNamespace:
+        evals = {ev: {"success_rate": r} for ev, r in rates.items()}
+        return SimpleNamespace(job=SimpleNamespace(group=group), evals=evals)
+
+    results = [result("dr", {plain: 0.9, pybullet: 0.8}), result("dr", {plain: 1.0}), result("nodr", {plain: 0.6})]
+    ax = Figure().subplots()
+    figures.drop(spec, results, lambda name: ax)
+    bars = [(round(p.get_x() + p.get_width() / 2, 2), round(p.get_height(), 3), p.get_hatch()) for p in ax.patches]
+    # with DR left of each tick (plain: mean of 0.9 and 1.0), w/o DR right; the paper's pair hatched at tick 2
+    assert bars == [(-0.2, 0.95, None), (0.8, 0.8, None), (1.8, 0.881, "//"), (0.2, 0.6, None), (2.2, 0.517, "//")]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["paper DR", "paper DR\npybullet", "the paper\n(hatched)"]

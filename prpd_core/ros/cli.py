@@ -134,6 +134,11 @@ def cmd_params(args: argparse.Namespace) -> int:
     return 0
 
 
+def _say(line: str) -> None:
+    """A progress line, flushed: it shows as the trial goes also when stdout is a file or a pipe."""
+    print(line, flush=True)
+
+
 def cmd_eval(args: argparse.Namespace) -> int:
     if args.rehearse and not args.rig:
         raise PrpdError("--rehearse rehearses the rig protocol: give --rig too")
@@ -148,7 +153,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
         answer = _answer_enter if args.yes else input
         run_rig_protocol(RigSettings(files, args.bags, rock=args.rock or "rock", ground=args.ground or "ground",
                                      params=args.params,
-                                     bag_images=args.bag_images, **kind), prompt=answer)
+                                     bag_images=args.bag_images, **kind), prompt=answer, log=_say)
         return 0
     from prpd_core.ros.trial_runner import EvalSettings, run_eval
 
@@ -166,7 +171,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
             bag_images=args.bag_images,
             rock=args.rock or "random",
             ground=args.ground or "silica_sand",
-        )
+        ),
+        log=_say,
     )
     print(f"summary: {Path(args.bags) / 'summary.json'}, {Path(args.bags) / 'summary.csv'}")
     return 0 if summary["completed"] == summary["trials"] else 1

@@ -184,6 +184,7 @@ def _sim_trial(
         resp = node.call(node.enable_client, SetBool.Request(data=True), 30.0, alive)
         if not resp.success:
             raise TrialAbortError(f"enable refused: {resp.message}")
+        log(f"trial {i}: episode {episode} running, policy enabled")
         end = node.wait_event(lambda e: e.get("event") == "end" and e.get("episode") == episode, timeout, alive)
         success, steps = bool(end["success"]), int(end["steps"])
         node.call(node.enable_client, SetBool.Request(data=False), 30.0, alive)

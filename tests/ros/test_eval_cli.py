@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import asdict
 
@@ -69,12 +70,17 @@ def test_ctrl_c_keeps_the_partial_trial(tmp_path):
     proc = subprocess.Popen([*CLI, "eval", "--policy", "builtin:scripted", "--resolution", "70", "--trials", "3",
                                    "--bags", str(bags), "--mode", "realtime"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    t_end = time.monotonic() + 60
-    while not (bags / "trial_000").exists() and time.monotonic() < t_end:
-        time.sleep(0.1)
+    lines: list[str] = []  # read on a thread, so that the wait below has a deadline
+    reader = threading.Thread(target=lambda: lines.extend(iter(proc.stdout.readline, "")), daemon=True)
+    reader.start()
+    t_end = time.monotonic() + 120
+    while not any("trial 0: episode" in ln and "running" in ln for ln in lines) and time.monotonic() < t_end:
+        time.sleep(0.1)  # the reset can take long on a loaded machine: wait for the policy to be enabled
     time.sleep(3.0)  # mid-episode (realtime: 12.8 s per episode)
     proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=60)
+    proc.wait(timeout=60)
+    reader.join(timeout=10)
+    out = "".join(lines)
     assert proc.returncode == 130, out
     topics, n, custom = read_independently(bags / "trial_000")
     assert custom["prpd.partial"] == "true" and custom["prpd.outcome"] == "interrupted"

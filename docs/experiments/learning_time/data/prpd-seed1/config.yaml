@@ -21,6 +21,10 @@ env:
       plate_height: 0.08
       plate_thickness: 0.006
     rock: random
+    rock_density: 0.0
+    rock_mass: 0.0
+    ground: silica_sand
+    bucket_starts: []
 schedule:
   mode: prpd
   ladder:
@@ -30,7 +34,7 @@ schedule:
   middle_target: 0.9
   final_target: 0.95
   fixed_resolution: null
-  max_iterations: 400
+  max_iterations: 1000
   max_samples: 0
   max_wall_s: 7200.0
   final_test: evaluation
@@ -93,6 +97,7 @@ offpolicy:
   esac_mask: 0.5
   iql_expectile: 0.7
   iql_beta: 3.0
+  update_threads: 0
   replay_old_weight: 1.0
 warm_start:
   checkpoint: null

@@ -213,3 +213,11 @@ def test_a_run_folder_held_by_another_process_or_not_shared_is_refused(tmp_path:
     outcome = task.execute(job, "s", marker)
     assert outcome.state == "failed" and "is not the driver's (source digest" in outcome.detail
     assert "driver 000000000000" in outcome.detail and not (job.run_dir / "checkpoint.pt").exists()
+
+
+def test_archive_every_takes_a_positive_number_of_seconds(tmp_path: Path) -> None:
+    from prpd_core.errors import PrpdError
+
+    with pytest.raises(PrpdError, match=r"--archive-every: 0 s: give a positive number of seconds"):
+        experiment("run", "toy_two_runs", "--runs", str(tmp_path), "--archive-every", "0")
+    assert not any(tmp_path.iterdir())  # refused before anything ran

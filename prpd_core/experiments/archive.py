@@ -2,10 +2,11 @@
 
 ``runs/`` is not versioned and the machine may not be kept, so each finished run's small files are copied to
 ``docs/experiments/NAME/data/GROUP-seedN/`` to be committed: its resolved config, ``run_info.json``,
-``summary.json``, ``policy.npz`` (the evaluations are tied to it by hash), the evaluations' JSON and the metrics,
-gzipped. An interrupted run (``--partial``) goes to ``GROUP-seedN-partial/`` with its checkpoint, so that another
-machine can resume it. ``restore`` unpacks these into an empty (or older) run folder, after which ``report``
-rebuilds the report and ``run`` resumes a partial run. Runs of a ``from:`` group belong to the other spec.
+``summary.json``, ``policy.npz`` (the evaluations are tied to it by hash), ``train.log`` (what it printed, each
+evaluation's command included), the evaluations' JSON and the metrics, gzipped. An interrupted run
+(``--partial``) goes to ``GROUP-seedN-partial/`` with its checkpoint and log, so that another machine can
+resume it. ``restore`` unpacks these into an empty (or older) run folder, after which ``report`` rebuilds the
+report and ``run`` resumes a partial run. Runs of a ``from:`` group belong to the other spec.
 ``PeriodicArchive`` does the same for the driver (``run --archive-every``) while its runs go on.
 """
 
@@ -21,7 +22,7 @@ from prpd_core.experiments import rundir
 from prpd_core.experiments.spec import ExperimentSpec, RunJob
 from prpd_core.rl.runner import CHECKPOINT, POLICY
 
-KEPT = ("config.yaml", rundir.RUN_INFO, rundir.SUMMARY, POLICY)
+KEPT = ("config.yaml", rundir.RUN_INFO, rundir.SUMMARY, POLICY, rundir.LOG)
 PARTIAL_SUFFIX = "-partial"
 
 
@@ -77,7 +78,7 @@ def _archive_run(job: RunJob, data_root: Path, partial: bool) -> Archived | None
         action = "archived"
     elif state == rundir.RESUME and partial:
         dest, files, action = data_dir(job, data_root, partial=True), ["config.yaml", rundir.RUN_INFO,
-                                                                       CHECKPOINT], "partial"
+                                                                       CHECKPOINT, rundir.LOG], "partial"
     else:
         return None
     dest.mkdir(parents=True, exist_ok=True)

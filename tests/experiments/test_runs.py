@@ -89,7 +89,9 @@ def test_archived_runs_restore_to_the_same_report(toy_runs: tuple[Path, str], tm
     runs, _ = toy_runs
     assert experiment("archive", "toy_two_runs", "--runs", str(runs), "--out", str(tmp_path / "docs")) == 0
     kept = tmp_path / "docs" / "toy_two_runs" / "data" / "prpd-seed0"
-    assert {"config.yaml", "summary.json", "policy.npz", "metrics.jsonl.gz"} <= {p.name for p in kept.iterdir()}
+    assert {"config.yaml", "summary.json", "policy.npz", "metrics.jsonl.gz", "train.log"} <= {p.name for p in
+                                                                                               kept.iterdir()}
+    assert "$ prpd eval --policy" in (kept / "train.log").read_text()  # the evaluations' commands are kept
     assert list(kept.glob("eval_*.json")) and not (kept / "checkpoint.pt").exists()
     fresh = tmp_path / "fresh"
     assert experiment("restore", "toy_two_runs", "--runs", str(fresh), "--out", str(tmp_path / "docs")) == 0

@@ -37,7 +37,12 @@ class Archived:
 
 def own_jobs(spec: ExperimentSpec, runs_root: Path) -> list[RunJob]:
     """The spec's runs that live in its own folder (not a ``from:`` group's)."""
-    return [j for j in spec.jobs(runs_root) if j.run_dir.relative_to(runs_root).parts[0] == spec.name]
+    return [j for j in spec.jobs(runs_root) if owner(j, runs_root) == spec.name]
+
+
+def owner(job: RunJob, runs_root: Path) -> str:
+    """The spec whose folder holds the run (another spec's for a ``from:`` group)."""
+    return job.run_dir.relative_to(runs_root).parts[0]
 
 
 def data_dir(job: RunJob, data_root: Path, partial: bool = False) -> Path:
@@ -64,8 +69,7 @@ def archive_runs(jobs: list[RunJob], runs_root: Path, reports_root: Path, partia
     holds it (a ``from:`` group's runs go to the other spec's archive)."""
     out = []
     for job in jobs:
-        owner = job.run_dir.relative_to(runs_root).parts[0]
-        if (done := _archive_run(job, reports_root / owner / "data", partial)) is not None:
+        if (done := _archive_run(job, reports_root / owner(job, runs_root) / "data", partial)) is not None:
             out.append(done)
     return out
 

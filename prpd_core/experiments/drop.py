@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from prpd_core.experiments.ratio import RESAMPLES
+from prpd_core.experiments.ratio import bootstrap_means
 
 
 @dataclass(frozen=True)
@@ -28,9 +28,8 @@ class DropSpec:
 def difference_of_means(a: list[float], b: list[float], seed: int = 0) -> tuple[float, float, float]:
     """(mean(a) - mean(b), 2.5 and 97.5 percentiles of that difference over bootstrap resamples of each list)."""
     x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    rng = np.random.default_rng(seed)
-    boot = rng.choice(x, (RESAMPLES, len(x))).mean(axis=1) - rng.choice(y, (RESAMPLES, len(y))).mean(axis=1)
-    low, high = np.percentile(boot, [2.5, 97.5])
+    boot_x, boot_y = bootstrap_means(x, y, seed)
+    low, high = np.percentile(boot_x - boot_y, [2.5, 97.5])
     return float(x.mean() - y.mean()), float(low), float(high)
 
 

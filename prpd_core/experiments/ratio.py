@@ -38,10 +38,15 @@ class Ratio:
 def ratio_of_means(a: list[float], b: list[float], seed: int = 0) -> tuple[float, float, float]:
     """(mean(a) / mean(b), 2.5 and 97.5 percentiles of that ratio over bootstrap resamples of each list)."""
     x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    rng = np.random.default_rng(seed)
-    boot = (rng.choice(x, (RESAMPLES, len(x))).mean(axis=1) / rng.choice(y, (RESAMPLES, len(y))).mean(axis=1))
-    low, high = np.percentile(boot, [2.5, 97.5])
+    boot_x, boot_y = bootstrap_means(x, y, seed)
+    low, high = np.percentile(boot_x / boot_y, [2.5, 97.5])
     return float(x.mean() / y.mean()), float(low), float(high)
+
+
+def bootstrap_means(x: np.ndarray, y: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """``RESAMPLES`` means of bootstrap resamples of ``x`` and, drawn after them, of ``y`` (each on its own)."""
+    rng = np.random.default_rng(seed)
+    return rng.choice(x, (RESAMPLES, len(x))).mean(axis=1), rng.choice(y, (RESAMPLES, len(y))).mean(axis=1)
 
 
 def _bound(censored_of: bool, censored_to: bool) -> str:

@@ -35,7 +35,8 @@ def test_shipped_specs_load_with_their_runs() -> None:
     names = {rundir.eval_path(gap.jobs(Path("/r"))[0], ev).name for ev in gap.evaluations}
     assert {"eval_d30_paper_100ep_seed12345.json", "eval_d30_paper_100ep_seed12345_pybullet.json",
             "eval_d30_paper_100ep_seed12345_kinetic_sand.json",
-            "eval_d30_paper_100ep_seed12345_rock-paper-no4.json"} <= names and len(names) == 8
+            "eval_d30_paper_100ep_seed12345_rock-paper-no4.json",
+            "eval_d30_nominal_100ep_seed12345_pybullet.json"} <= names and len(names) == 9
     headline = load_spec("headline_d20")
     assert headline.ratio == ("fixed20", "prpd")
     assert {tuple(c.schedule.resolutions()) for g in headline.groups for c in g.configs.values()} == {

@@ -8,6 +8,7 @@ logging. ``load_config(path)`` raises ``PrpdError`` naming the offending key and
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -229,7 +230,10 @@ class OffPolicySection:
     critic_lr: float = 3e-4
     temperature_lr: float = 3e-4
     init_temperature: float = 1.0
-    """SAC's entropy temperature at the start (tuned towards an entropy of -num_actions)."""
+    """The SAC family's entropy temperature at the start (tuned towards ``target_entropy_per_action``)."""
+    target_entropy_per_action: float = -1.0
+    """The entropy the SAC family's temperature is tuned towards, per action dimension: -1 is the SAC paper's
+    -num_actions; a higher value keeps more exploration (docs/decisions.md)."""
     tau: float = 0.005
     """Polyak rate of the target critics."""
     critic_hidden: list[int] = field(default_factory=lambda: [256, 256])
@@ -256,6 +260,9 @@ class OffPolicySection:
             _positive(f"offpolicy.{name}", getattr(self, name))
         if self.batch_size > self.buffer_size:
             raise PrpdError(f"config: offpolicy.batch_size {self.batch_size} exceeds buffer_size {self.buffer_size}")
+        if not math.isfinite(self.target_entropy_per_action):
+            raise PrpdError(f"config: offpolicy.target_entropy_per_action must be finite, "
+                            f"got {self.target_entropy_per_action!r}")
         if not 0.0 < self.tau <= 1.0:
             raise PrpdError(f"config: offpolicy.tau must be in (0, 1], got {self.tau!r}")
         if not self.critic_hidden or any(h <= 0 for h in self.critic_hidden):

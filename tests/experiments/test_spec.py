@@ -23,7 +23,7 @@ def test_shipped_specs_load_with_their_runs() -> None:
     assert sizes == {"alpha": 9, "auto_interval": 9, "cross_resolution": 9, "dr_gap": 6, "headline_d20": 10,
                      "headline_d20_from50": 10, "interval": 9,
                      "learning_time": 19,
-                     "loss_scale": 15, "middle_target": 9, "offpolicy_d70": 6, "time_vs_samples": 36, "toy_two_runs": 2}
+                     "loss_scale": 15, "middle_target": 9, "offpolicy_d70": 7, "time_vs_samples": 36, "toy_two_runs": 2}
     jobs = load_spec("learning_time").jobs(Path("/r"))
     assert [j.name for j in jobs[:6]] == ["prpd/seed0", "fixed30/seed0", "fixed50/seed0", "fixed70/seed0",
                                           "mix/seed0", "prpd/seed1"]  # seed-major: early results cover every arm
@@ -44,6 +44,8 @@ def test_shipped_specs_load_with_their_runs() -> None:
     from50 = {j.name: j for j in load_spec("headline_d20_from50").jobs(Path("/r"))}
     assert from50["prpd50/seed0"].config.schedule.resolutions() == [50.0, 30.0, 20.0]
     assert from50["fixed20/seed3"].run_dir == Path("/r/headline_d20/fixed20/seed3")  # the headline's own runs
+    d70 = {j.name: j.config.offpolicy for j in load_spec("offpolicy_d70").jobs(Path("/r"))}
+    assert (d70["sac/seed0"].target_entropy_per_action, d70["sac_h05/seed0"].target_entropy_per_action) == (-1, 0.5)
 
 
 def test_overlays_merge_onto_the_base_and_keep_the_rest() -> None:

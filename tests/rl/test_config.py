@@ -48,6 +48,7 @@ def test_paper_parameters() -> None:
         ({"transfer": {"alpha": 2.0}}, "transfer.alpha must be in"),
         ({"policy": {"arch": "gru"}}, "policy.arch"),
         ({"ppo": True}, "must be a mapping"),
+        ({"offpolicy": {"target_entropy_per_action": float("nan")}}, "target_entropy_per_action must be finite"),
         ({"policy": {"arch": "lstm"}, "env": {"num_envs": 4}, "ppo": {"num_mini_batches": 8}}, "lstm"),
         ({"schedule": {"final_test": "periodic"}}, "schedule.final_test must be one of"),
         ({"schedule": {"final_test": "any_evaluation"}}, "needs a periodic evaluation (log.eval_interval > 0)"),

@@ -193,6 +193,19 @@ def test_sac_actor_step_raises_its_own_q() -> None:
     assert q_of_mean() > before
 
 
+@pytest.mark.parametrize(("per_action", "rises"), [(-1.0, False), (3.0, True)])
+def test_temperature_is_tuned_towards_the_configured_entropy(per_action: float, rises: bool) -> None:
+    """The toy's actor (std 0.5) starts near tanh(N(0, 0.5))'s entropy, about 0.5 per action: a target below it
+    lowers the temperature (the SAC paper's -1 per action), one above it raises it."""
+    learner = _learner("sac", target_entropy_per_action=per_action, temperature_lr=1e-2)
+    assert learner.target_entropy == per_action * 2
+    b = learner._normalised(_batch(64))
+    start = float(learner.temperature.log_value.detach().exp())
+    for _ in range(10):
+        learner._step(b)
+    assert (float(learner.temperature.log_value.detach().exp()) > start) == rises
+
+
 def test_replay_ring_order_flush_and_weighting() -> None:
     buf = ReplayBuffer(6, 1, 1, old_weight=0.25)
     def add(values: list[float]) -> None:

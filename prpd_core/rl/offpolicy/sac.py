@@ -5,7 +5,7 @@ One step on a replay batch (Haarnoja et al. 2018):
   a' ~ pi(s'), V' the backup's value (or atoms) of the target critics;
 - actor: E[temperature log pi(a|s) - Q(s, a)] + c3 KL(pi || (1 - alpha) pi_k + alpha pi_prev), a ~ pi(s)
   reparameterised, Q the backup's actor value;
-- temperature: towards the target entropy -num_actions;
+- temperature: towards the target entropy, ``target_entropy_per_action`` x num_actions (SAC's: -1 x);
 - target critics: Polyak averaging with ``tau``.
 """
 
@@ -34,7 +34,7 @@ class SACLearner(OffPolicyLearner):
         self.critic_optimizer = torch.optim.Adam(critic.parameters(), lr=off.critic_lr)
         self.temperature = Temperature(off.init_temperature)
         self.temperature_optimizer = torch.optim.Adam(self.temperature.parameters(), lr=off.temperature_lr)
-        self.target_entropy = -float(actor.num_actions)
+        self.target_entropy = off.target_entropy_per_action * actor.num_actions
 
     def critic_q(self, obs_norm: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         return self.backup.actor_value(self.critic(obs_norm, actions))

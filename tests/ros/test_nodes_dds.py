@@ -201,8 +201,9 @@ def test_sim_and_policy_round_trip_hardware_chain(ros, direct_episode, renderer)
 
 @pytest.mark.parametrize("integrate_from", ["target", "measured"])
 def test_policy_node_never_leaves_workspace_or_exceeds_step(ros, integrate_from):
-    """Fed NaN, inf, stale, wrong-frame and out-of-workspace inputs for 4 s at random, the node's targets
-    stay in the box and within one step of the reference (previous target, or an accepted bucket pose)."""
+    """Fed NaN, inf, stale, wrong-frame and out-of-workspace inputs at random for at least 4 s (longer, up
+    to 30 s, until it has published 20 targets and moved), the node's targets stay in the box and within one
+    step of the reference (previous target, or an accepted bucket pose)."""
     from prpd_policy_node.policy_node import PolicyNode
 
     ros.add(PolicyNode(context=ros.context, parameter_overrides=params(
@@ -234,9 +235,14 @@ def test_policy_node_never_leaves_workspace_or_exceeds_step(ros, integrate_from)
     feed()
     assert call(probe, SetBool, TOPICS["enable"], SetBool.Request(data=True)).success
     rng = np.random.default_rng(0)
-    t_end = time.monotonic() + 4.0
-    phase_counts = {"ok": 0}
-    while time.monotonic() < t_end:
+
+    def moved_enough() -> bool:
+        """Liveness counted in the node's output, not in wall time: on a loaded machine 4 s may hold few ticks."""
+        distinct = len(np.unique(np.round([msgs.msg_pose4(t) for t in targets], 6), axis=0)) if targets else 0
+        return len(targets) > 20 and distinct > 3
+
+    t_start = time.monotonic()
+    while time.monotonic() < t_start + 4.0 or (not moved_enough() and time.monotonic() < t_start + 30.0):
         k = rng.integers(6)
         if k == 0:
             feed(bucket=(math.nan, 0.0, 0.1, 0.0))
@@ -251,7 +257,6 @@ def test_policy_node_never_leaves_workspace_or_exceeds_step(ros, integrate_from)
                  rock=(0.9, -0.9, 0.0, 0.0))
         else:
             feed()
-            phase_counts["ok"] += 1
         time.sleep(0.01)
     # stop feeding: the node must hold
     time.sleep(0.4)

@@ -28,5 +28,5 @@ runs:
 evaluations:
   - {resolution: 70, episodes: 100, dr: paper, seed: 12345}
 report:
-  table: [runs, reached, iterations, samples, wall_h, evaluations]
+  table: [runs, reached, iterations, samples, wall_h, throughput, evaluations]
   figure: learning_time

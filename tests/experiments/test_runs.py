@@ -192,6 +192,24 @@ def test_a_report_gives_the_drop_in_success_between_two_groups(toy_runs: tuple[P
     assert "| the paper (what the report mirrors) | 90.0 % | 50.0 % | +40.0 |" in lines
 
 
+def test_a_report_gives_each_groups_throughput(toy_runs: tuple[Path, str], specs: Path, tmp_path: Path) -> None:
+    runs, _ = toy_runs
+    write_spec(specs, "toy_two_runs", (REPO / "experiments" / "toy_two_runs.yaml").read_text())
+    write_spec(specs, "speed", TOY_BASE + "runs:\n  a: {from: toy_two_runs/prpd, label: A}\n"
+               "report: {table: [runs, throughput], figure: learning_time}\n")
+    assert experiment("report", "speed", "--specs", str(specs), "--runs", str(runs), "--out", str(tmp_path)) == 0
+    lines = (tmp_path / "speed" / "README.md").read_text().splitlines()
+    assert ("| run group | runs finished | simulation [s/it] | update [s/it] | updates per sample | "
+            "wall per 1,000 samples [s] |") in lines
+    job = load_spec("speed", specs).jobs(runs)[0]
+    metrics = [json.loads(line) for line in (job.run_dir / "metrics.jsonl").read_text().splitlines()]
+    per_it = job.config.env.num_envs * job.config.ppo.num_steps
+    sim, update, wall = (sum(m[k] for m in metrics) / len(metrics) for k in ("time_sim_s", "time_update_s",
+                                                                               "time_iteration_s"))
+    steps = job.config.ppo.num_epochs * job.config.ppo.num_mini_batches / per_it
+    assert f"| A | 1/1 | {sim:.2f} | {update:.2f} | {steps:.4f} | {1000 * wall / per_it:.2f} |" in lines
+
+
 def test_list_shows_what_each_spec_still_needs(toy_runs: tuple[Path, str], capsys: pytest.CaptureFixture) -> None:
     runs, _ = toy_runs
     assert experiment("list", "--runs", str(runs)) == 0

@@ -3,12 +3,13 @@
 # budget stated here: 30 minutes of training on the 2-core machine (max_wall_s 1800), or the final target
 # 0.95 if sooner. The off-policy update settings are time_vs_samples' (4 gradient steps of 512 per vectorised
 # step). "Non-trivial" is read as a deterministic success at Δ70 above the untrained policy's (0 here) with a
-# 95 % interval that excludes 0.1, over 100 paper-DR episodes. 7 runs of at most 0.5 h, about 3.5 h of the
+# 95 % interval that excludes 0.1, over 100 paper-DR episodes. 8 runs of at most 0.5 h, about 4 h of the
 # machine, evaluations included.
 # SAC with the SAC paper's target entropy (-1 per action) scored 0/100: its temperature fell from 1 to 5e-4 in
 # 55 iterations, the actor's std from 0.9 to 0.3 and its actions saturated, and no rock rose for 50 iterations
 # (docs/decisions.md). `sac_h05` is the same run with the target at +0.5 per action, which holds the std near
-# the 0.5 at which PPO learned.
+# the 0.5 at which PPO learned. `sac_t1e-3` starts the temperature at 1e-3, where the -1 run's fell by iteration
+# 40-60, when its rewards began (the first 55 iterations, 12 of its 30 minutes, went to that descent).
 description: each learner at fixed Δ70 within 30 minutes of training, one seed, success at Δ70
 paper: "issue 20's excavation bar (no paper figure)"
 base: configs/prpd_cpu.yaml
@@ -21,6 +22,7 @@ runs:
   sac: {label: "SAC (target entropy -1/action)", overlay: {policy: {algo: sac}}}
   sac_h05: {label: "SAC (target entropy +0.5/action)",
             overlay: {policy: {algo: sac}, offpolicy: {target_entropy_per_action: 0.5}}}
+  sac_t1e-3: {label: "SAC (initial temperature 1e-3)", overlay: {policy: {algo: sac}, offpolicy: {init_temperature: 0.001}}}
   esac: {label: E-SAC, overlay: {policy: {algo: esac}}}
   tqc: {label: TQC, overlay: {policy: {algo: tqc}}}
   redq: {label: REDQ, overlay: {policy: {algo: redq}}}

@@ -23,7 +23,7 @@ def test_shipped_specs_load_with_their_runs() -> None:
     assert sizes == {"alpha": 9, "auto_interval": 9, "cross_resolution": 9, "dr_gap": 6, "headline_d20": 10,
                      "headline_d20_from50": 10, "interval": 9,
                      "learning_time": 19,
-                     "loss_scale": 15, "middle_target": 9, "offpolicy_d70": 7, "time_vs_samples": 36, "toy_two_runs": 2}
+                     "loss_scale": 15, "middle_target": 9, "offpolicy_d70": 8, "time_vs_samples": 36, "toy_two_runs": 2}
     jobs = load_spec("learning_time").jobs(Path("/r"))
     assert [j.name for j in jobs[:6]] == ["prpd/seed0", "fixed30/seed0", "fixed50/seed0", "fixed70/seed0",
                                           "mix/seed0", "prpd/seed1"]  # seed-major: early results cover every arm

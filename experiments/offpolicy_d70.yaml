@@ -9,7 +9,8 @@
 # 55 iterations, the actor's std from 0.9 to 0.3 and its actions saturated, and no rock rose for 50 iterations
 # (docs/decisions.md). `sac_h05` is the same run with the target at +0.5 per action, which holds the std near
 # the 0.5 at which PPO learned. `sac_t1e-3` starts the temperature at 1e-3, where the -1 run's fell by iteration
-# 40-60, when its rewards began (the first 55 iterations, 12 of its 30 minutes, went to that descent).
+# 40-60, when its rewards began (the first 55 iterations, 12 of its 30 minutes, went to that descent); it
+# climbed as PPO did (training success 0.1-0.17 by iterations 70-90), so E-SAC, TQC and REDQ start there too.
 description: each learner at fixed Δ70 within 30 minutes of training, one seed, success at Δ70
 paper: "issue 20's excavation bar (no paper figure)"
 base: configs/prpd_cpu.yaml
@@ -23,9 +24,9 @@ runs:
   sac_h05: {label: "SAC (target entropy +0.5/action)",
             overlay: {policy: {algo: sac}, offpolicy: {target_entropy_per_action: 0.5}}}
   sac_t1e-3: {label: "SAC (initial temperature 1e-3)", overlay: {policy: {algo: sac}, offpolicy: {init_temperature: 0.001}}}
-  esac: {label: E-SAC, overlay: {policy: {algo: esac}}}
-  tqc: {label: TQC, overlay: {policy: {algo: tqc}}}
-  redq: {label: REDQ, overlay: {policy: {algo: redq}}}
+  esac: {label: "E-SAC (initial temperature 1e-3)", overlay: {policy: {algo: esac}, offpolicy: {init_temperature: 0.001}}}
+  tqc: {label: "TQC (initial temperature 1e-3)", overlay: {policy: {algo: tqc}, offpolicy: {init_temperature: 0.001}}}
+  redq: {label: "REDQ (initial temperature 1e-3)", overlay: {policy: {algo: redq}, offpolicy: {init_temperature: 0.001}}}
   iql: {label: IQL, overlay: {policy: {algo: iql}, offpolicy: {iql_beta: 100.0}}}
 evaluations:
   - {resolution: 70, episodes: 100, dr: paper, seed: 12345}

@@ -3,18 +3,20 @@
 # configs/prpd_cpu.yaml (finest Δ30; the paper's is Δ10) with its budget (2 h of training).
 # PPO's two arms are learning_time's runs (the same folders). The off-policy learners (prpd_core/rl/offpolicy)
 # take 4 gradient steps of 512 per vectorised step: 512 per iteration of 8,192 samples (1/16 per sample); the
-# update cost per gradient step is measured on the toy task (bench/offpolicy_throughput.py, docs/decisions.md),
-# not yet on excavation. REDQ's paper ratio (20 per sample) would starve the simulator here. IQL's beta is 100
-# as on the toy task, where its paper's 3 and 30 did not learn in 40 iterations (small rewards per step: small
-# advantages); unmeasured on excavation.
-# Not run yet; its cost is in docs/experiments/README.md (30 new runs, about 55 h of the 2-core machine, at most
-# 60 h).
+# update costs 9 s an iteration for SAC and 19 s for E-SAC at Δ70, against 3 s of simulation (offpolicy_d70's
+# throughput columns). REDQ's paper ratio (20 per sample) would starve the simulator here. IQL's beta is 100 as
+# on the toy task, where its paper's 3 and 30 did not learn in 40 iterations (small rewards per step: small
+# advantages); at fixed Δ70 it scored 0/100 in 30 minutes (reward per step 0.005 m at the end, PPO's 0.05).
+# The SAC family (SAC, E-SAC, TQC, REDQ) starts its temperature at 1e-3: from the default 1.0, SAC at fixed Δ70
+# spent 12 of its first 30 minutes annealing it before any reward showed and scored 0/100, from 1e-3 it scored
+# 25/100 (offpolicy_d70, docs/decisions.md). IQL has no temperature. Not run yet; its cost is in
+# docs/experiments/README.md (30 new runs of about 2 h each: ≈ 60 h of the 2-core machine, ≈ 20 h a seed).
 description: PPO and five off-policy learners, each with PRPD and at fixed Δ30, success against time and samples
 paper: "fig. compare_method (PRPD against the finest fixed Δ for PPO, SAC, E-SAC, IQL, REDQ, TQC)"
 base: configs/prpd_cpu.yaml
 overlay:
   schedule: {final_test: evaluation}
-  offpolicy: {updates_per_step: 4.0, batch_size: 512}
+  offpolicy: {updates_per_step: 4.0, batch_size: 512, init_temperature: 0.001}
 seeds: [0, 1, 2]
 runs:
   ppo_prpd: {label: "PPO PRPD", from: learning_time/prpd, seeds: [0, 1, 2]}

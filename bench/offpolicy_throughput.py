@@ -16,11 +16,11 @@ import tempfile
 import torch
 
 from prpd_core.rl.config import ALGOS, config_from_dict, load_config, merge_config
-from prpd_core.rl.metrics import read_metrics
+from prpd_core.rl.metrics import Throughput, read_metrics, throughput
 from prpd_core.rl.runner import Runner
 
 
-def measure(algo: str, iterations: int, resolution: float, updates_per_step: float) -> dict:
+def measure(algo: str, iterations: int, resolution: float, updates_per_step: float) -> Throughput:
     base = load_config("configs/toy_smoke.yaml").to_dict()
     overlay = {"policy": {"algo": algo}, "schedule": {"mode": "fixed", "fixed_resolution": resolution,
                                                       "max_iterations": iterations + 1, "final_target": 1.0},
@@ -29,14 +29,7 @@ def measure(algo: str, iterations: int, resolution: float, updates_per_step: flo
     with tempfile.TemporaryDirectory() as out:
         Runner(cfg, out).train()
         rows = read_metrics(f"{out}/metrics.jsonl")[1:]  # the first iteration warms up
-    per_it = cfg.ppo.num_steps * cfg.env.num_envs
-    sim = sum(r["time_sim_s"] for r in rows) / len(rows)
-    act = sum(r["time_act_s"] for r in rows) / len(rows)
-    upd = sum(r["time_update_s"] for r in rows) / len(rows)
-    wall = sum(r["time_iteration_s"] for r in rows) / len(rows)
-    steps = rows[-1].get("gradient_steps", cfg.ppo.num_epochs * cfg.ppo.num_mini_batches)
-    return {"algo": algo, "samples_per_iteration": per_it, "sim_s": sim, "act_s": act, "update_s": upd,
-            "gradient_steps": steps, "updates_per_sample": steps / per_it, "wall_s_per_1000": 1000 * wall / per_it}
+    return throughput(rows, cfg)
 
 
 def main() -> None:
@@ -52,9 +45,8 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     for algo in args.algos:
         m = measure(algo, args.iterations, args.resolution, args.updates_per_step)
-        print(f"| {m['algo']} | {m['samples_per_iteration']:.0f} | {m['sim_s']:.2f} | {m['act_s']:.2f} | "
-              f"{m['update_s']:.2f} | {m['gradient_steps']} | {m['updates_per_sample']:.4f} | "
-              f"{m['wall_s_per_1000']:.2f} |", flush=True)
+        print(f"| {algo} | {m.samples_per_iteration:.0f} | {m.sim_s:.2f} | {m.act_s:.2f} | {m.update_s:.2f} | "
+              f"{m.gradient_steps:g} | {m.updates_per_sample:.4f} | {m.wall_s_per_1000:.2f} |", flush=True)
 
 
 if __name__ == "__main__":

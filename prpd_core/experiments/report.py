@@ -18,6 +18,7 @@ from prpd_core.experiments import drop, periodic_stop, ratio, rundir
 from prpd_core.experiments.figures import draw
 from prpd_core.experiments.pooled_time import pooled_times
 from prpd_core.experiments.spec import REPO, Evaluation, ExperimentSpec, RunJob
+from prpd_core.rl.metrics import throughput
 
 FINISHED, PARTIAL, FAILED, MISSING, CONFLICT = "finished", "partial", "failed", "missing", "conflict"
 
@@ -91,21 +92,6 @@ COLUMN_HEADERS: dict[str, Callable[[ExperimentSpec], list[str]]] = {
 _SUMMARY_COLUMNS = {"iterations": ("iterations", 1, 0), "samples": ("samples", 1e6, 2), "wall_h": ("wall_s", 3600, 2)}
 
 
-def throughput(result: RunResult) -> tuple[float, float, float, float] | None:
-    """A run's means over its iterations so far: simulation and update seconds an iteration, gradient steps per
-    sample (PPO's epochs x minibatches where the metrics do not count them), and wall seconds per 1,000
-    samples; None before its first iteration."""
-    rows = [m for m in result.metrics if "time_iteration_s" in m]
-    if not rows:
-        return None
-    cfg = result.job.config
-    per_iteration = cfg.env.num_envs * cfg.ppo.num_steps
-    steps = [m.get("gradient_steps", cfg.ppo.num_epochs * cfg.ppo.num_mini_batches) for m in rows]
-    return (float(np.mean([m["time_sim_s"] for m in rows])), float(np.mean([m["time_update_s"] for m in rows])),
-            float(np.mean(steps)) / per_iteration, 1000 * float(np.mean([m["time_iteration_s"] for m in rows]))
-            / per_iteration)
-
-
 def _row(spec: ExperimentSpec, runs: list[RunResult]) -> list[str]:
     """One group's cells for the columns ``spec.table`` names."""
     done = [r.summary for r in runs if r.finished and r.summary]
@@ -124,8 +110,9 @@ def _row(spec: ExperimentSpec, runs: list[RunResult]) -> list[str]:
             row += [mean_std([h["samples"] / 1e6 for s in done for h in s["schedule"]["history"]
                               if h["resolution"] == rung and h["reached_target"]], 2, n) for rung in _rungs(spec)]
         elif column == "throughput":  # every run with metrics, finished or not
-            measured = [t for r in runs if (t := throughput(r)) is not None]
-            row += [mean_std([t[i] for t in measured], digits, n) for i, digits in enumerate((2, 2, 4, 2))]
+            measured = [t for r in runs if (t := throughput(r.metrics, r.job.config)) is not None]
+            row += [mean_std([getattr(t, name) for t in measured], digits, n) for name, digits in (
+                ("sim_s", 2), ("update_s", 2), ("updates_per_sample", 4), ("wall_s_per_1000", 2))]
         else:
             row += [mean_std([r.evals[ev]["success_rate"] for r in runs if ev in r.evals], 3, n)
                     for ev in spec.evaluations]

@@ -20,6 +20,7 @@ runs:
 evaluations:
   - {resolution: finest, episodes: 100, dr: paper, seed: 12345}
 report:
-  table: [runs, reached, iterations, samples, wall_h, evaluations]
+  table: [runs, reached, iterations, samples, wall_h, milestones, evaluations]
+  milestones: {levels: [0.5, 0.9], window: 10}   # training success at Δ30, mean over 10 iterations
   figure: learning_time
   ratio: [fixed30, prpd]   # fixed Δ30 time and samples over PRPD's

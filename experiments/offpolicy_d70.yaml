@@ -31,5 +31,6 @@ runs:
 evaluations:
   - {resolution: 70, episodes: 100, dr: paper, seed: 12345}
 report:
-  table: [runs, reached, iterations, samples, wall_h, throughput, evaluations]
+  table: [runs, reached, iterations, samples, wall_h, milestones, throughput, evaluations]
+  milestones: {levels: [0.05, 0.1], window: 10}   # training success at Δ70, mean over 10 iterations
   figure: learning_time

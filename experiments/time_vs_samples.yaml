@@ -35,5 +35,6 @@ runs:
 evaluations:
   - {resolution: finest, episodes: 100, dr: paper, seed: 12345}
 report:
-  table: [runs, reached, iterations, samples, wall_h, throughput, evaluations]
+  table: [runs, reached, iterations, samples, wall_h, milestones, throughput, evaluations]
+  milestones: {levels: [0.1, 0.25, 0.5], window: 10}   # training success at Δ30, mean over 10 iterations
   figure: learning_time

@@ -16,6 +16,7 @@ import numpy as np
 
 from prpd_core.experiments import drop, periodic_stop, ratio, rundir
 from prpd_core.experiments.figures import draw
+from prpd_core.experiments.milestones import Reached, first_reach
 from prpd_core.experiments.pooled_time import pooled_times
 from prpd_core.experiments.spec import REPO, Evaluation, ExperimentSpec, RunJob
 from prpd_core.rl.metrics import throughput
@@ -86,6 +87,8 @@ COLUMN_HEADERS: dict[str, Callable[[ExperimentSpec], list[str]]] = {
     "rung_samples": lambda spec: [f"samples at Δ{r:g} [M]" for r in _rungs(spec)],
     "throughput": lambda spec: ["simulation [s/it]", "update [s/it]", "updates per sample",
                                 "wall per 1,000 samples [s]"],
+    "milestones": lambda spec: [f"{what} to success {level:g} at Δ{_rungs(spec)[-1]:g} [{unit}]" for level in
+                                spec.milestones.levels for what, unit in (("samples", "M"), ("time", "h"))],
     "evaluations": lambda spec: [ev.label for ev in spec.evaluations],
 }
 """Table column (``report.table`` in a spec) -> its header cells."""
@@ -113,10 +116,47 @@ def _row(spec: ExperimentSpec, runs: list[RunResult]) -> list[str]:
             measured = [t for r in runs if (t := throughput(r.metrics, r.job.config)) is not None]
             row += [mean_std([getattr(t, name) for t in measured], digits, n) for name, digits in (
                 ("sim_s", 2), ("update_s", 2), ("updates_per_sample", 4), ("wall_s_per_1000", 2))]
+        elif column == "milestones":
+            row += [cell for level in spec.milestones.levels
+                    for cell in _milestone_cells(runs, level, spec.milestones.window)]
         else:
             row += [mean_std([r.evals[ev]["success_rate"] for r in runs if ev in r.evals], 3, n)
                     for ev in spec.evaluations]
     return row
+
+
+def _milestone_cells(runs: list[RunResult], level: float, window: int) -> list[str]:
+    """(samples [M], time [h]) to a training success ``level`` at the finest Δ (``milestones.py``), the mean ±
+    std over the runs that reached it and ``(k/n)`` of them; a finished run that did not reach it counts with
+    its end, and makes the mean a lower bound (``≥``). Runs still going that have not reached it are left out."""
+    reached: list[Reached] = []
+    ended: list[Reached] = []
+    for r in runs:
+        hit = first_reach(r.metrics, r.job.config, level, window)
+        end = Reached(-1, r.summary["samples"], r.summary["wall_s"]) if r.finished and r.summary else None
+        if hit is None and end is not None and r.summary.get("finished") \
+                and r.job.config.schedule.final_target >= level:
+            hit = end  # passed its final test above the level, in fewer than `window` iterations at the finest Δ
+        if hit is not None:
+            reached.append(hit)
+        elif end is not None:
+            ended.append(end)
+    if not reached and not ended:
+        return ["–", "–"]
+    bound, tail = ("≥ " if ended else ""), f" ({len(reached)}/{len(runs)})"
+    both = reached + ended
+    return [bound + mean_std([h.samples / 1e6 for h in both], 2, 0) + tail,
+            bound + mean_std([h.wall_s / 3600 for h in both], 2, 0) + tail]
+
+
+def milestone_line(spec: ExperimentSpec) -> str:
+    """What the milestone columns mean."""
+    window = spec.milestones.window
+    return (f"Samples and time to success X: to the first iteration at the finest Δ at which the mean training "
+            f"success over its last {window} iterations there reached X (`prpd_core/experiments/milestones.py`), "
+            "or to the end of a run whose final test passed at a target of at least X; `(k/n)`: k of the n runs "
+            "reached X, and runs still training that have not are left out; `≥`: the mean counts the ends of runs "
+            "that finished without reaching X, so it is a lower bound.")
 
 
 def table(spec: ExperimentSpec, results: list[RunResult]) -> str:
@@ -255,6 +295,7 @@ def write_report(spec: ExperimentSpec, runs_root: Path, out_dir: Path, command: 
         "Mean ± sample std over the finished runs' seeds; `(n=k)`: only k of the group's runs have the value; "
         "`≥`: some runs stopped at their budget before the final target, so the mean is a lower bound. "
         "Training time is the trainer's own clock (resumed runs add their parts).", "",
+        *([milestone_line(spec), ""] if spec.milestones else []),
         final_test_line(spec), "",
         *([line, ""] if (line := load_line(results)) else []),
         *ratio_lines(spec, results),

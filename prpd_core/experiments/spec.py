@@ -17,6 +17,7 @@ import yaml
 
 from prpd_core.errors import PrpdError
 from prpd_core.experiments.drop import DropSpec
+from prpd_core.experiments.milestones import DEFAULT_WINDOW, MilestoneSpec
 from prpd_core.rl.config import DR_PROFILES, RunConfig, config_from_dict, is_dr_profile, merge_config, read_config_data
 from prpd_core.rl.tasks import resolve_task
 from prpd_core.values import is_count, is_number
@@ -31,8 +32,9 @@ GROUP_KEYS = ("label", "seeds", "overlay", "from")
 EVAL_OVERRIDES = ("backend", "rock", "ground")
 """An evaluation's optional keys: what it runs other than the run trained on (``prpd eval``'s options)."""
 EVAL_KEYS = ("resolution", "episodes", "dr", "seed", *EVAL_OVERRIDES)
-REPORT_KEYS = ("table", "figure", "sweep", "ratio", "drop")
-COLUMNS = ("runs", "reached", "iterations", "samples", "wall_h", "rung_samples", "throughput", "evaluations")
+REPORT_KEYS = ("table", "figure", "sweep", "ratio", "drop", "milestones")
+COLUMNS = ("runs", "reached", "iterations", "samples", "wall_h", "rung_samples", "throughput", "milestones",
+           "evaluations")
 """Table columns a report may ask for (prpd_core/experiments/report.py)."""
 FIGURES = ("learning_time", "cross_resolution", "drop", "rung_samples", "sweep")
 """Figures a report may draw (prpd_core/experiments/figures.py)."""
@@ -131,6 +133,8 @@ class ExperimentSpec:
     """(slower group, faster group): the report gives the ratio of their mean time and samples to target."""
     drop: DropSpec | None = None
     """The report gives the drop in each evaluation's success from one group to another (``drop.py``)."""
+    milestones: MilestoneSpec | None = None
+    """The ``milestones`` column's training success levels (``milestones.py``)."""
 
     def jobs(self, runs_root: Path) -> list[RunJob]:
         """Every run, seed-major (each group's first seed, then each group's second, ...): early results cover
@@ -233,9 +237,12 @@ class _Parser:
         drop = self.drop(report["drop"], groups) if "drop" in report else None
         if drop is not None and not evaluations:
             raise self.fail("report.drop compares evaluations but the spec has none")
+        if ("milestones" in report) != ("milestones" in table):
+            raise self.fail("report.milestones goes with the table column 'milestones', and only with it")
+        milestones = self.milestones(report["milestones"]) if "milestones" in report else None
         return ExperimentSpec(self.name, path, self.text("description", data["description"]),
                               self.text("paper", data["paper"]) if "paper" in data else "", groups, evaluations,
-                              table, figure, sweep, ratio, drop)
+                              table, figure, sweep, ratio, drop, milestones)
 
     def base(self, text: str) -> dict:
         """The base config as a mapping (its own ``base:`` chain merged in), from the repository root."""
@@ -340,6 +347,18 @@ class _Parser:
                                 f"got {paper!r}")
             paper = (float(paper[0]), float(paper[1]))
         return DropSpec(start, end, paper)
+
+    def milestones(self, value: Any) -> MilestoneSpec:
+        """``{levels: [SUCCESS, ...], window: ITERATIONS}``: levels in (0, 1], increasing; window optional."""
+        entry = self.mapping("report.milestones", value, ("levels", "window"), ("levels",))
+        levels, window = entry["levels"], entry.get("window", DEFAULT_WINDOW)
+        valid = isinstance(levels, list) and levels and all(is_number(v) and 0 < v <= 1 for v in levels)
+        if not valid or list(levels) != sorted(set(levels)):
+            raise self.fail(f"report.milestones.levels must be increasing training success levels in (0, 1], "
+                            f"got {levels!r}")
+        if not is_count(window):
+            raise self.fail(f"report.milestones.window must be an integer >= 1 (iterations), got {window!r}")
+        return MilestoneSpec(tuple(float(v) for v in levels), window)
 
     def sweep(self, value: Any, groups: list[RunGroup]) -> list[str]:
         """Dotted config keys the 'sweep' figure puts on its x axes; each must exist in the run configs."""

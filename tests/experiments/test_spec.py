@@ -114,6 +114,14 @@ GOOD_GROUP = "runs:\n  a: {}\nreport: {table: [runs], figure: learning_time}\n"
      "runs.b.from: bad/a leads back to bad (a cycle)"),
     (TOY_BASE + "runs:\n  a: {}\nreport: {table: [runs], figure: learning_time, ratio: [a, z]}\n",
      "report.ratio must be [GROUP, OTHER_GROUP] of this spec's groups (a), got ['a', 'z']"),
+    (TOY_BASE + "runs:\n  a: {}\nreport: {table: [runs, milestones], figure: learning_time}\n",
+     "report.milestones goes with the table column 'milestones', and only with it"),
+    (TOY_BASE + "runs:\n  a: {}\nreport: {table: [milestones], figure: learning_time,\n"
+                "         milestones: {levels: [0.5, 0.2]}}\n",
+     "report.milestones.levels must be increasing training success levels in (0, 1], got [0.5, 0.2]"),
+    (TOY_BASE + "runs:\n  a: {}\nreport: {table: [milestones], figure: learning_time,\n"
+                "         milestones: {levels: [0.5], window: 0}}\n",
+     "report.milestones.window must be an integer >= 1 (iterations), got 0"),
     ("description: x\nruns: {a: {}}\nreport: {table: [runs], figure: learning_time}\n",
      "runs.a needs the spec's 'base' config"),
 ])

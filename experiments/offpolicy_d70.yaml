@@ -11,7 +11,13 @@
 # the 0.5 at which PPO learned. `sac_t1e-3` starts the temperature at 1e-3, where the -1 run's fell by iteration
 # 40-60, when its rewards began (the first 55 iterations, 12 of its 30 minutes, went to that descent); it
 # climbed as PPO did (training success 0.1-0.17 by iterations 70-90), so E-SAC, TQC and REDQ start there too.
-description: each learner at fixed Δ70 within 30 minutes of training, one seed, success at Δ70
+# In 30 minutes only PPO (0.85) and SAC from 1e-3 (0.25) met the bar: E-SAC 0.03, TQC 0.02, REDQ 0.00 and IQL
+# 0.00 (docs/decisions.md). The ensembles' updates cost 2.2-3.7x SAC's, so they trained 48-78 iterations where
+# SAC trained 144; IQL trained as many but 10x slower per sample. Their budget is therefore the CPU config's own,
+# 2 h of training (max_wall_s 7200): `run` resumes each from its 30-minute checkpoint and replay (if `runs/` still
+# has the replay; otherwise with an empty one, as run_info.json records), ≈ 1.5 h more each, ≈ 6 h for the four.
+# The 30-minute results stay in run_info.json (`previous_summary`), docs/decisions.md and git history.
+description: each learner at fixed Δ70 within 30 minutes of training (2 h for E-SAC, TQC, REDQ and IQL), one seed, success at Δ70
 paper: "issue 20's excavation bar (no paper figure)"
 base: configs/prpd_cpu.yaml
 overlay:
@@ -24,10 +30,13 @@ runs:
   sac_h05: {label: "SAC (target entropy +0.5/action)",
             overlay: {policy: {algo: sac}, offpolicy: {target_entropy_per_action: 0.5}}}
   sac_t1e-3: {label: "SAC (initial temperature 1e-3)", overlay: {policy: {algo: sac}, offpolicy: {init_temperature: 0.001}}}
-  esac: {label: "E-SAC (initial temperature 1e-3)", overlay: {policy: {algo: esac}, offpolicy: {init_temperature: 0.001}}}
-  tqc: {label: "TQC (initial temperature 1e-3)", overlay: {policy: {algo: tqc}, offpolicy: {init_temperature: 0.001}}}
-  redq: {label: "REDQ (initial temperature 1e-3)", overlay: {policy: {algo: redq}, offpolicy: {init_temperature: 0.001}}}
-  iql: {label: IQL, overlay: {policy: {algo: iql}, offpolicy: {iql_beta: 100.0}}}
+  esac: {label: "E-SAC (initial temperature 1e-3, 2 h)",
+        overlay: {policy: {algo: esac}, offpolicy: {init_temperature: 0.001}, schedule: {max_wall_s: 7200}}}
+  tqc: {label: "TQC (initial temperature 1e-3, 2 h)",
+       overlay: {policy: {algo: tqc}, offpolicy: {init_temperature: 0.001}, schedule: {max_wall_s: 7200}}}
+  redq: {label: "REDQ (initial temperature 1e-3, 2 h)",
+        overlay: {policy: {algo: redq}, offpolicy: {init_temperature: 0.001}, schedule: {max_wall_s: 7200}}}
+  iql: {label: "IQL (2 h)", overlay: {policy: {algo: iql}, offpolicy: {iql_beta: 100.0}, schedule: {max_wall_s: 7200}}}
 evaluations:
   - {resolution: 70, episodes: 100, dr: paper, seed: 12345}
 report:

@@ -18,6 +18,7 @@ import pytest
 
 from prpd_core.experiments import task
 from prpd_core.experiments.archive import archive_runs
+from prpd_core.experiments.milestones import first_reach
 from prpd_core.experiments.runs import run_experiment
 from prpd_core.experiments.spec import REPO, load_spec
 from tests.experiments.conftest import TOY_BASE, experiment, write_spec
@@ -241,3 +242,23 @@ def test_archive_every_takes_a_positive_number_of_seconds(tmp_path: Path) -> Non
     with pytest.raises(PrpdError, match=r"--archive-every: 0 s: give a positive number of seconds"):
         experiment("run", "toy_two_runs", "--runs", str(tmp_path), "--archive-every", "0")
     assert not any(tmp_path.iterdir())  # refused before anything ran
+
+
+def test_a_report_gives_samples_and_time_to_each_milestone(toy_runs: tuple[Path, str], specs: Path,
+                                                           tmp_path: Path) -> None:
+    runs, _ = toy_runs
+    write_spec(specs, "toy_two_runs", (REPO / "experiments" / "toy_two_runs.yaml").read_text())
+    write_spec(specs, "climb", TOY_BASE + "runs:\n  a: {from: toy_two_runs/fixed20, label: A}\n"
+               "report: {table: [runs, milestones], figure: learning_time, milestones: {levels: [0.01], window: 2}}\n")
+    assert experiment("report", "climb", "--specs", str(specs), "--runs", str(runs), "--out", str(tmp_path)) == 0
+    lines = (tmp_path / "climb" / "README.md").read_text().splitlines()
+    assert ("| run group | runs finished | samples to success 0.01 at Δ20 [M] | time to success 0.01 at Δ20 [h] |"
+            in lines)
+    job = load_spec("climb", specs).jobs(runs)[0]
+    metrics = [json.loads(line) for line in (job.run_dir / "metrics.jsonl").read_text().splitlines()]
+    rows = [m for m in metrics if m.get("success") is not None]  # a fixed run: every iteration is at its Δ
+    first = rows[next(i for i in range(1, len(rows)) if (rows[i - 1]["success"] + rows[i]["success"]) / 2 >= 0.01)]
+    hit = first_reach(metrics, job.config, 0.01, 2)
+    assert (hit.iteration, hit.samples, hit.wall_s) == (first["iteration"], first["samples"], first["wall_s"])
+    assert f"| A | 1/1 | {hit.samples / 1e6:.2f} (1/1) | {hit.wall_s / 3600:.2f} (1/1) |" in lines
+    assert any(line.startswith("Samples and time to success X: ") for line in lines)

@@ -176,15 +176,23 @@ def test_runs_of_a_from_group_are_archived_into_their_own_spec(toy_runs: tuple[P
     assert not (tmp_path / "borrows").exists()
 
 
+def _report_over_toy_runs(runs: Path, specs: Path, out: Path, name: str, text: str) -> list[str]:
+    """The README lines of spec ``name`` (``text``, whose groups borrow the toy runs), reported into ``out``."""
+    write_spec(specs, "toy_two_runs", (REPO / "experiments" / "toy_two_runs.yaml").read_text())
+    write_spec(specs, name, text)
+    assert experiment("report", name, "--specs", str(specs), "--runs", str(runs), "--out", str(out)) == 0
+    return (out / name / "README.md").read_text().splitlines()
+
+
 def test_a_report_gives_the_drop_in_success_between_two_groups(toy_runs: tuple[Path, str], specs: Path,
                                                                tmp_path: Path) -> None:
     runs, _ = toy_runs
-    write_spec(specs, "toy_two_runs", (REPO / "experiments" / "toy_two_runs.yaml").read_text())
-    write_spec(specs, "gap", TOY_BASE + "runs:\n  a: {from: toy_two_runs/prpd, label: A}\n"
-               "  b: {from: toy_two_runs/fixed20, label: B}\nevaluations: [{resolution: finest, episodes: 32}]\n"
-               "report: {table: [runs], figure: learning_time, drop: {from: a, to: b, paper: [0.9, 0.5]}}\n")
-    assert experiment("report", "gap", "--specs", str(specs), "--runs", str(runs), "--out", str(tmp_path)) == 0
-    lines = (tmp_path / "gap" / "README.md").read_text().splitlines()
+    lines = _report_over_toy_runs(runs, specs, tmp_path, "gap", TOY_BASE +
+                                  "runs:\n  a: {from: toy_two_runs/prpd, label: A}\n"
+                                  "  b: {from: toy_two_runs/fixed20, label: B}\n"
+                                  "evaluations: [{resolution: finest, episodes: 32}]\n"
+                                  "report: {table: [runs], figure: learning_time, drop: {from: a, to: b, "
+                                  "paper: [0.9, 0.5]}}\n")
     rates = [json.loads((runs / "toy_two_runs" / g / "seed0" / "eval_d20_paper_32ep_seed12345.json").read_text())
              ["success_rate"] for g in ("prpd", "fixed20")]
     assert "## Drop in success from A to B" in lines
@@ -195,11 +203,9 @@ def test_a_report_gives_the_drop_in_success_between_two_groups(toy_runs: tuple[P
 
 def test_a_report_gives_each_groups_throughput(toy_runs: tuple[Path, str], specs: Path, tmp_path: Path) -> None:
     runs, _ = toy_runs
-    write_spec(specs, "toy_two_runs", (REPO / "experiments" / "toy_two_runs.yaml").read_text())
-    write_spec(specs, "speed", TOY_BASE + "runs:\n  a: {from: toy_two_runs/prpd, label: A}\n"
-               "report: {table: [runs, throughput], figure: learning_time}\n")
-    assert experiment("report", "speed", "--specs", str(specs), "--runs", str(runs), "--out", str(tmp_path)) == 0
-    lines = (tmp_path / "speed" / "README.md").read_text().splitlines()
+    lines = _report_over_toy_runs(runs, specs, tmp_path, "speed", TOY_BASE +
+                                  "runs:\n  a: {from: toy_two_runs/prpd, label: A}\n"
+                                  "report: {table: [runs, throughput], figure: learning_time}\n")
     assert ("| run group | runs finished | simulation [s/it] | update [s/it] | updates per sample | "
             "wall per 1,000 samples [s] |") in lines
     job = load_spec("speed", specs).jobs(runs)[0]
@@ -247,11 +253,10 @@ def test_archive_every_takes_a_positive_number_of_seconds(tmp_path: Path) -> Non
 def test_a_report_gives_samples_and_time_to_each_milestone(toy_runs: tuple[Path, str], specs: Path,
                                                            tmp_path: Path) -> None:
     runs, _ = toy_runs
-    write_spec(specs, "toy_two_runs", (REPO / "experiments" / "toy_two_runs.yaml").read_text())
-    write_spec(specs, "climb", TOY_BASE + "runs:\n  a: {from: toy_two_runs/fixed20, label: A}\n"
-               "report: {table: [runs, milestones], figure: learning_time, milestones: {levels: [0.01], window: 2}}\n")
-    assert experiment("report", "climb", "--specs", str(specs), "--runs", str(runs), "--out", str(tmp_path)) == 0
-    lines = (tmp_path / "climb" / "README.md").read_text().splitlines()
+    lines = _report_over_toy_runs(runs, specs, tmp_path, "climb", TOY_BASE +
+                                  "runs:\n  a: {from: toy_two_runs/fixed20, label: A}\n"
+                                  "report: {table: [runs, milestones], figure: learning_time, "
+                                  "milestones: {levels: [0.01], window: 2}}\n")
     assert ("| run group | runs finished | samples to success 0.01 at Δ20 [M] | time to success 0.01 at Δ20 [h] |"
             in lines)
     job = load_spec("climb", specs).jobs(runs)[0]

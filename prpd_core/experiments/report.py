@@ -78,6 +78,12 @@ def _rungs(spec: ExperimentSpec) -> list[float]:
     return sorted({r for g in spec.groups for c in g.configs.values() for r in c.schedule.resolutions()}, reverse=True)
 
 
+def _milestone_rung(spec: ExperimentSpec) -> str:
+    """Where the milestones are measured: each run's finest rung, named when every group shares it."""
+    finest = {c.schedule.resolutions()[-1] for g in spec.groups for c in g.configs.values()}
+    return f"Δ{finest.pop():g}" if len(finest) == 1 else "each run's finest Δ"
+
+
 COLUMN_HEADERS: dict[str, Callable[[ExperimentSpec], list[str]]] = {
     "runs": lambda spec: ["runs finished"],
     "reached": lambda spec: ["reached the final target"],
@@ -87,7 +93,7 @@ COLUMN_HEADERS: dict[str, Callable[[ExperimentSpec], list[str]]] = {
     "rung_samples": lambda spec: [f"samples at Δ{r:g} [M]" for r in _rungs(spec)],
     "throughput": lambda spec: ["simulation [s/it]", "update [s/it]", "updates per sample",
                                 "wall per 1,000 samples [s]"],
-    "milestones": lambda spec: [f"{what} to success {level:g} at Δ{_rungs(spec)[-1]:g} [{unit}]" for level in
+    "milestones": lambda spec: [f"{what} to success {level:g} at {_milestone_rung(spec)} [{unit}]" for level in
                                 spec.milestones.levels for what, unit in (("samples", "M"), ("time", "h"))],
     "evaluations": lambda spec: [ev.label for ev in spec.evaluations],
 }

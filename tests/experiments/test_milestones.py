@@ -42,6 +42,12 @@ def test_the_column_bounds_the_mean_by_runs_that_ended_without_reaching(specs: P
     assert report.COLUMN_HEADERS["milestones"](spec) == [
         "samples to success 0.5 at Δ20 [M]", "time to success 0.5 at Δ20 [h]",
         "samples to success 0.95 at Δ20 [M]", "time to success 0.95 at Δ20 [h]"]
+    write_spec(specs, "rungs", TOY_BASE + "runs:\n  a: {}\n"
+                                          "  b: {overlay: {schedule: {mode: fixed, fixed_resolution: 40}}}\n"
+                                          "report: {table: [milestones], figure: learning_time,\n"
+                                          "         milestones: {levels: [0.5]}}\n")
+    assert report.COLUMN_HEADERS["milestones"](load_spec("rungs", specs)) == [  # b's finest is Δ40, a's Δ20
+        "samples to success 0.5 at each run's finest Δ [M]", "time to success 0.5 at each run's finest Δ [h]"]
     reached = _result(spec, _rows([0.2, 0.6, 0.6]), {"samples": 300_000, "wall_s": 1080.0, "finished": False})
     never = _result(spec, _rows([0.1, 0.2, 0.1, 0.2]), {"samples": 1_000_000, "wall_s": 3600.0, "finished": False})
     going = _result(spec, _rows([0.1]), None)  # still running, not there yet: left out

@@ -14,9 +14,10 @@
 # In 30 minutes only PPO (0.85) and SAC from 1e-3 (0.25) met the bar: E-SAC 0.03, TQC 0.02, REDQ 0.00 and IQL
 # 0.00 (docs/decisions.md). The ensembles' updates cost 2.2-3.7x SAC's, so they trained 48-78 iterations where
 # SAC trained 144; IQL trained as many but 10x slower per sample. Their budget is therefore the CPU config's own,
-# 2 h of training (max_wall_s 7200): `run` resumes each from its 30-minute checkpoint and replay (if `runs/` still
-# has the replay; otherwise with an empty one, as run_info.json records), ≈ 1.5 h more each, ≈ 6 h for the four.
-# The 30-minute results stay in run_info.json (`previous_summary`), docs/decisions.md and git history.
+# 2 h of training (max_wall_s 7200). Their 30-minute checkpoints and replays lived only in `runs/` and went with
+# the machine on 2026-12-23, so `run` trains the four from iteration 0: ≈ 2 h each, ≈ 8 h in all. The 30-minute
+# results stay in docs/decisions.md, in git history (commit b842e83: data/ and README.md) and in the new start's
+# run_info.json record (`previous_summary`).
 description: each learner at fixed Δ70 within 30 minutes of training (2 h for E-SAC, TQC, REDQ and IQL), one seed, success at Δ70
 paper: "issue 20's excavation bar (no paper figure)"
 base: configs/prpd_cpu.yaml

@@ -3,7 +3,9 @@
 ``runs/`` is not versioned and the machine may not be kept, so each finished run's small files are copied to
 ``docs/experiments/NAME/data/GROUP-seedN/`` to be committed: its resolved config, ``run_info.json``,
 ``summary.json``, ``policy.npz`` (the evaluations are tied to it by hash), ``train.log`` (what it printed, each
-evaluation's command included), the evaluations' JSON and the metrics, gzipped. An interrupted run
+evaluation's command included), the evaluations' JSON and the metrics, gzipped, and, for a run that stopped at
+its budget short of its target, its checkpoint too (a spec that raises the budget resumes it from there instead
+of training it again from iteration 0; about 1.3 MB for PPO, no replay buffer). An interrupted run
 (``--partial``) goes to ``GROUP-seedN-partial/`` with its checkpoint and log, so that another machine can
 resume it. ``restore`` unpacks these into an empty (or older) run folder, after which ``report`` rebuilds the
 report and ``run`` resumes a partial run. Runs of a ``from:`` group belong to the other spec.
@@ -74,10 +76,17 @@ def archive_runs(jobs: list[RunJob], runs_root: Path, reports_root: Path, partia
     return out
 
 
+def _reached_target(run_dir: Path) -> bool:
+    """Whether a finished run's ``summary.json`` says its final target was reached (not its budget)."""
+    return bool((rundir.read_json(run_dir / rundir.SUMMARY) or {}).get("finished", False))
+
+
 def _archive_run(job: RunJob, data_root: Path, partial: bool) -> Archived | None:
     state = rundir.assess(job).state
     if state in (rundir.DONE, rundir.EVALUATE):
         dest, files = data_dir(job, data_root), [*KEPT, *(p.name for p in job.run_dir.glob("eval_*.json"))]
+        if not _reached_target(job.run_dir):
+            files.append(CHECKPOINT)
         shutil.rmtree(data_dir(job, data_root, partial=True), ignore_errors=True)  # superseded
         action = "archived"
     elif state == rundir.RESUME and partial:

@@ -162,6 +162,19 @@ def test_an_interrupted_run_resumes_from_its_checkpoint(specs: Path, tmp_path: P
     assert iterations == list(range(summary["iterations"]))
     assert "=== only/seed0: resume" in (run / "train.log").read_text()
 
+    # it stopped at its budget short of the target: the archive keeps its checkpoint, so that a raised budget
+    # resumes it on another machine instead of training it again from iteration 0
+    finished = partial.with_name("only-seed0")
+    assert not summary["finished"] and (finished / "checkpoint.pt").is_file()
+    fresh = tmp_path / "fresh"
+    assert experiment("restore", "long", "--specs", str(specs), "--runs", str(fresh), "--out",
+                      str(tmp_path / "kept")) == 0
+    write_spec(specs, "long", (specs / "long.yaml").read_text().replace("max_iterations: 24", "max_iterations: 28"))
+    assert experiment("run", "long", "--specs", str(specs), "--runs", str(fresh)) == 0
+    again = fresh / "long" / "only" / "seed0"
+    assert json.loads((again / "run_info.json").read_text())["starts"][-1]["iteration"] == summary["iterations"]
+    assert json.loads((again / "summary.json").read_text())["iterations"] == 28
+
 
 def test_runs_of_a_from_group_are_archived_into_their_own_spec(toy_runs: tuple[Path, str], specs: Path,
                                                                tmp_path: Path) -> None:

@@ -37,6 +37,14 @@ def _mean_std(values: list[float]) -> tuple[float, float]:
     return float(arr.mean()), float(arr.std(ddof=1)) if len(arr) > 1 else 0.0
 
 
+def _bar(mean: float | list[float], std: float | list[float], low: float = 0.0,
+         high: float = np.inf) -> np.ndarray:
+    """A ± std error bar as matplotlib's (2, N) lower and upper lengths, clipped to [low, high]: times,
+    samples and success rates cannot leave their range, so neither may their bars."""
+    m, s = np.atleast_1d(np.asarray(mean, dtype=float)), np.atleast_1d(np.asarray(std, dtype=float))
+    return np.stack([np.minimum(s, m - low), np.minimum(s, high - m)])
+
+
 def _success_curve(result: RunResult) -> tuple[np.ndarray, np.ndarray, np.ndarray, str] | None:
     """(hours, samples in M, success, what) of the run's in-run evaluations, or of its training success
     (``what`` says which) when its config evaluates nothing during training."""
@@ -86,7 +94,8 @@ def learning_time(spec: ExperimentSpec, results: list[RunResult], ax_of: Callabl
                     for r in runs if r.finished and r.summary and ev in r.evals]
             if ends:
                 (x, xs), (y, ys) = _mean_std([e[i] for e in ends]), _mean_std([e[2] for e in ends])
-                ax_of(panel).errorbar(x, y, xerr=xs, yerr=ys, fmt="D", color=colour, ms=6, capsize=3)
+                ax_of(panel).errorbar(x, y, xerr=_bar(x, xs), yerr=_bar(y, ys, high=1.0), fmt="D", color=colour,
+                                      ms=6, capsize=3)
         if cfg.schedule.mode == "prpd" and any(r.metrics for r in runs):
             _alpha_panel(ax_of("alpha"), [r for r in runs if r.metrics], colour, group.label)
     ax_of("time").set_xlabel("training time [h]")
@@ -142,9 +151,9 @@ def cross_resolution(spec: ExperimentSpec, results: list[RunResult], ax_of: Call
                 xs.append(k + (i - (len(spec.evaluations) - 1) / 2) * width)
                 means.append(m)
                 stds.append(s)
-                ax.annotate(f"{m:.2f}\nn={len(values)}", (xs[-1], m + s), ha="center", va="bottom", fontsize=7,
-                            xytext=(0, 3), textcoords="offset points")
-        ax.bar(xs, means, width * 0.95, yerr=stds, capsize=3, label=ev.label)
+                ax.annotate(f"{m:.2f}\nn={len(values)}", (xs[-1], min(m + s, 1.0)), ha="center", va="bottom",
+                            fontsize=7, xytext=(0, 3), textcoords="offset points")
+        ax.bar(xs, means, width * 0.95, yerr=_bar(means, stds, high=1.0), capsize=3, label=ev.label)
     ax.set_xticks(range(len(groups)), [g.label for g, _ in groups])
     ax.set_xlabel("trained at")
     ax.set_ylabel("success rate, mean ± std over seeds")
@@ -250,8 +259,10 @@ def sweep(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable[[str],
             (m, s), (h, hs) = _mean_std([d["samples"] / 1e6 for d in done]), _mean_std([d["wall_s"] / 3600
                                                                                         for d in done])
             reached = all(d.get("finished") for d in done)
-            ax.errorbar(x, m, yerr=s, fmt="o", color="tab:blue", mfc="tab:blue" if reached else "white", capsize=3)
-            twin.errorbar(x, h, yerr=hs, fmt="s", color="tab:red", mfc="tab:red" if reached else "white", capsize=3)
+            ax.errorbar(x, m, yerr=_bar(m, s), fmt="o", color="tab:blue", mfc="tab:blue" if reached else "white",
+                        capsize=3)
+            twin.errorbar(x, h, yerr=_bar(h, hs), fmt="s", color="tab:red", mfc="tab:red" if reached else "white",
+                          capsize=3)
             ax.annotate(f"n={len(done)}", (x, m), xytext=(6, 0), textcoords="offset points", fontsize=7)
         ax.set_xticks(range(len(members)), [f"{_config_value(g, key)}" for g, _ in members])
         ax.set_xlim(-0.5, len(members) - 0.5)

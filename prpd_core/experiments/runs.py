@@ -3,7 +3,7 @@
 Each run asks Ray for as many CPUs as it occupies (``RunJob.cores``: its simulator worker processes, one for the
 toy task), so Ray starts as many at once as the machine's (or each node's) cores allow. Runs that are already
 done are not submitted; the others train or resume in their task (``task.execute``). A run that fails is
-reported with its log's last lines and the others go on; Ctrl-C stops every task, and the next ``run``
+reported with its log's last lines and the others go on; Ctrl-C or SIGTERM stops every task, and the next ``run``
 resumes the interrupted ones from their checkpoints. With ``archive_every`` the driver also copies its finished
 runs and the checkpoints of the others into the reports folder every so many seconds and at its end
 (``archive.PeriodicArchive``). Ray is started with usage stats and the dashboard off.
@@ -27,6 +27,7 @@ from prpd_core.experiments.archive import PeriodicArchive
 from prpd_core.experiments.progress import Board
 from prpd_core.experiments.spec import REPORT_DIR, ExperimentSpec, RunJob
 from prpd_core.experiments.task import Outcome, execute
+from prpd_core.interrupts import sigterm_as_interrupt
 from prpd_core.machine import machine_cores
 
 OBJECT_STORE_BYTES = 128 * 2**20
@@ -131,6 +132,39 @@ def _save(saver: PeriodicArchive | None, stream: TextIO, force: bool = False) ->
         print(line, file=stream, flush=True)
 
 
+def _submit_and_wait(spec: ExperimentSpec, todo: list[RunJob], session: str, marker: Path, every_s: float,
+                     stream: TextIO, saver: PeriodicArchive | None, outcomes: list[Outcome],
+                     refs: dict[object, RunJob]) -> None:
+    """Submit every job as a Ray task and wait for them all, filling ``outcomes``; ``refs`` holds the tasks
+    still running (what an interrupt has to stop)."""
+    import ray
+
+    largest = _largest_node_cpus()
+    remote = ray.remote(execute)
+    for job in todo:
+        if job.cores > largest:
+            outcomes.append(Outcome(job.name, "failed", f"needs {job.cores} cores (env.workers); the largest "
+                                                        f"node has {largest}"))
+            continue
+        refs[remote.options(num_cpus=job.cores, max_retries=0, name=job.name).remote(job, session, marker)] = job
+    with Board(f"experiment {spec.name}", todo, session, every_s, stream) as board:
+        for outcome in outcomes:
+            board.finished(outcome.name, failed=True)
+        while refs:
+            ready, _ = ray.wait(list(refs), num_returns=1, timeout=1.0)
+            for ref in ready:
+                job = refs.pop(ref)
+                try:
+                    outcome = ray.get(ref)
+                except ray.exceptions.RayError as exc:
+                    outcome = _crashed(job, exc)
+                outcomes.append(outcome)
+                board.finished(job.name, failed=outcome.state != "done")
+                _print_outcome(outcome, job, stream)
+            board.update()
+            _save(saver, stream)
+
+
 def _run_on_ray(spec: ExperimentSpec, todo: list[RunJob], runs_root: Path, address: str | None, every_s: float,
                 stream: TextIO, saver: PeriodicArchive | None) -> list[Outcome]:
     _connect(address)
@@ -143,41 +177,26 @@ def _run_on_ray(spec: ExperimentSpec, todo: list[RunJob], runs_root: Path, addre
     outcomes: list[Outcome] = []
     refs: dict[object, RunJob] = {}
     t0 = time.monotonic()
+    interrupted = False
     try:
-        largest = _largest_node_cpus()
-        remote = ray.remote(execute)
-        for job in todo:
-            if job.cores > largest:
-                outcomes.append(Outcome(job.name, "failed", f"needs {job.cores} cores (env.workers); the largest "
-                                                            f"node has {largest}"))
-                continue
-            refs[remote.options(num_cpus=job.cores, max_retries=0, name=job.name).remote(job, session, marker)] = job
-        with Board(f"experiment {spec.name}", todo, session, every_s, stream) as board:
-            for outcome in outcomes:
-                board.finished(outcome.name, failed=True)
-            while refs:
-                ready, _ = ray.wait(list(refs), num_returns=1, timeout=1.0)
-                for ref in ready:
-                    job = refs.pop(ref)
-                    try:
-                        outcome = ray.get(ref)
-                    except ray.exceptions.RayError as exc:
-                        outcome = _crashed(job, exc)
-                    outcomes.append(outcome)
-                    board.finished(job.name, failed=outcome.state != "done")
-                    _print_outcome(outcome, job, stream)
-                board.update()
-                _save(saver, stream)
+        with sigterm_as_interrupt():  # after ray.init, whose own handler exits without the lines below
+            _submit_and_wait(spec, todo, session, marker, every_s, stream, saver, outcomes, refs)
     except KeyboardInterrupt:
-        for ref in refs:
-            ray.cancel(ref, force=True)
-        print(f"interrupted: {len(refs)} runs stopped; `prpd experiment run {spec.name}` resumes them from their "
-              "checkpoints", file=stream, flush=True)
+        interrupted = True
         raise
     finally:
-        ray.shutdown()
-        marker.unlink(missing_ok=True)
-        _save(saver, stream, force=True)
+        try:
+            if interrupted:
+                print(f"interrupted: {len(refs)} runs stopped; `prpd experiment run {spec.name}` resumes them "
+                      "from their checkpoints", file=stream, flush=True)
+                for ref in refs:
+                    ray.cancel(ref, force=True)
+        finally:
+            # before ray.shutdown, which may not return once a SIGTERM to the whole process group (`timeout`, a
+            # job scheduler, Ctrl-C) has stopped Ray's own processes too; the archive needs no Ray
+            _save(saver, stream, force=True)
+            marker.unlink(missing_ok=True)
+            ray.shutdown()
     failed = sum(o.state != "done" for o in outcomes)
     print(f"experiment {spec.name}: {len(outcomes) - failed} runs done, {failed} failed in "
           f"{(time.monotonic() - t0) / 60:.1f} min", file=stream, flush=True)

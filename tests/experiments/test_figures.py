@@ -1,6 +1,6 @@
 """The report figures without training or Ray: the learning-time figure's iteration panel (the mean over seeds
-covers only the iterations every run has, so a run that finishes early does not make the mean jump) and the drop
-figure's bars."""
+covers only the iterations every run has, so a run that finishes early does not make the mean jump), the drop
+figure's bars, and error bars clipped to their quantity's range."""
 
 from __future__ import annotations
 
@@ -53,3 +53,9 @@ def test_drop_figure_has_a_bar_pair_per_evaluation_and_the_papers_pair_hatched()
     # with DR left of each tick (plain: mean of 0.9 and 1.0), w/o DR right; the paper's pair hatched at tick 2
     assert bars == [(-0.2, 0.95, None), (0.8, 0.8, None), (1.8, 0.881, "//"), (0.2, 0.6, None), (2.2, 0.517, "//")]
     assert [t.get_text() for t in ax.get_xticklabels()] == ["paper DR", "paper DR\npybullet", "the paper\n(hatched)"]
+
+
+def test_error_bars_stay_inside_their_range() -> None:
+    # a time of 0.5 ± 0.8 h may not reach below 0 h, a success of 0.95 ± 0.1 not above 1
+    np.testing.assert_allclose(figures._bar(0.5, 0.8), [[0.5], [0.8]])
+    np.testing.assert_allclose(figures._bar([0.95, 0.5], [0.1, 0.1], high=1.0), [[0.1, 0.1], [0.05, 0.1]])

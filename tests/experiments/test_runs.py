@@ -136,11 +136,13 @@ def test_an_interrupted_run_resumes_from_its_checkpoint(specs: Path, tmp_path: P
     kept = ("--archive-every", "3600", "--out", str(tmp_path / "kept"))  # an archive at the driver's end only
     driver = subprocess.Popen([sys.executable, "-m", "prpd_core.cli", "experiment", "run", "long", "--specs",
                                str(specs), "--runs", str(runs), *kept], cwd=REPO, stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True)
+                              stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
         _wait_for(run / "checkpoint.pt", timeout=60)
     finally:
-        os.kill(driver.pid, signal.SIGINT)  # Ctrl-C: the driver stops its tasks and Ray
+        # SIGTERM to the driver's process group, as `timeout` sends it (and Ctrl-C its SIGINT): Ray's own
+        # processes stop at the same moment, and the driver still stops its tasks and archives
+        os.killpg(driver.pid, signal.SIGTERM)
         output = driver.communicate(timeout=60)[0]
     assert driver.returncode == 130, output
     assert "interrupted: 1 runs stopped" in output and not (run / "summary.json").exists()

@@ -173,6 +173,19 @@ def table(spec: ExperimentSpec, results: list[RunResult]) -> str:
     return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in rows])
 
 
+def same_seeds_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str]:
+    """The table again over the seeds every group has finished, when the groups' finished seeds differ: a group
+    mean over other seeds than another's mixes the seeds' spread into the comparison."""
+    finished = [{r.job.seed for r in results if r.job.group == g.name and r.finished and r.summary}
+                for g in spec.groups]
+    common = set.intersection(*finished) if len(finished) > 1 else set()
+    if not common or all(seeds == common for seeds in finished):
+        return []
+    seeds = ("seed " if len(common) == 1 else "seeds ") + ", ".join(str(s) for s in sorted(common))
+    return [f"The same over the seeds every group has finished ({seeds}), seed for seed:", "",
+            table(spec, [r for r in results if r.job.seed in common]), ""]
+
+
 def missing_lines(results: list[RunResult]) -> list[str]:
     """One line per run that is not finished and per evaluation that is not there."""
     lines = []
@@ -301,6 +314,7 @@ def write_report(spec: ExperimentSpec, runs_root: Path, out_dir: Path, command: 
         "Mean ± sample std over the finished runs' seeds; `(n=k)`: only k of the group's runs have the value; "
         "`≥`: some runs stopped at their budget before the final target, so the mean is a lower bound. "
         "Training time is the trainer's own clock (resumed runs add their parts).", "",
+        *same_seeds_lines(spec, results),
         *([milestone_line(spec), ""] if spec.milestones else []),
         final_test_line(spec), "",
         *([line, ""] if (line := load_line(results)) else []),

@@ -1,0 +1,37 @@
+"""The report's tables without training: the seed-for-seed table appears only when the groups' finished seeds
+differ, and covers only the seeds every group has finished."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from prpd_core.experiments.report import FINISHED, MISSING, RunResult, same_seeds_lines
+from prpd_core.experiments.spec import load_spec
+from tests.experiments.conftest import TOY_BASE, write_spec
+
+
+def _results(specs: Path, tmp_path: Path, finished: dict[str, dict[int, float]]) -> tuple[object, list[RunResult]]:
+    """A two-group spec at seeds 0-2, with the given runs finished after the given hours."""
+    write_spec(specs, "pair", TOY_BASE.replace("seeds: [0]", "seeds: [0, 1, 2]") +
+               "runs:\n  a: {label: A}\n  b: {label: B}\nreport: {table: [runs, wall_h], figure: learning_time}\n")
+    spec = load_spec("pair", specs)
+    results = []
+    for job in spec.jobs(tmp_path / "runs"):
+        hours = finished[job.group].get(job.seed)
+        summary = None if hours is None else {"wall_s": hours * 3600, "finished": True}
+        results.append(RunResult(job, MISSING if hours is None else FINISHED, summary=summary))
+    return spec, results
+
+
+def test_groups_finished_at_other_seeds_are_compared_again_on_the_common_ones(specs: Path, tmp_path: Path) -> None:
+    spec, results = _results(specs, tmp_path, {"a": {0: 1.0, 1: 2.0, 2: 9.0}, "b": {1: 4.0}})
+    lines = same_seeds_lines(spec, results)
+    assert lines[0] == "The same over the seeds every group has finished (seed 1), seed for seed:"
+    assert lines[2].splitlines()[2:] == ["| A | 1/1 | 2.00 |", "| B | 1/1 | 4.00 |"]  # seed 1 alone
+
+
+def test_no_second_table_when_the_seeds_agree_or_none_are_shared(specs: Path, tmp_path: Path) -> None:
+    spec, results = _results(specs, tmp_path, {"a": {0: 1.0, 1: 2.0}, "b": {0: 3.0, 1: 4.0}})
+    assert same_seeds_lines(spec, results) == []
+    spec, results = _results(specs, tmp_path, {"a": {0: 1.0}, "b": {2: 3.0}})
+    assert same_seeds_lines(spec, results) == []

@@ -224,7 +224,8 @@ def rung_samples(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable
             ax.boxplot(boxes, positions=pos, widths=width * 0.85, patch_artist=True, manage_ticks=False,
                        boxprops={"facecolor": colour, "alpha": 0.5}, medianprops={"color": "black"})
             twin.plot(pos, hours, "--o", color=colour, ms=3)
-        handles.append(Patch(facecolor=colour, alpha=0.5, label=f"{group.label}, {len(runs)} runs"))
+        label = f"{group.label}, {sum(map(bool, reach))} of {len(runs)} runs"  # the runs past a rung so far
+        handles.append(Patch(facecolor=colour, alpha=0.5, label=label))
     ax.set_xticks(range(len(rungs)), [f"Δ{r:g}" for r in rungs])
     ax.set_xlim(-0.6, len(rungs) - 0.4)
     ax.set_xlabel("rung")

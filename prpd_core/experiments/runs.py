@@ -132,39 +132,6 @@ def _save(saver: PeriodicArchive | None, stream: TextIO, force: bool = False) ->
         print(line, file=stream, flush=True)
 
 
-def _submit_and_wait(spec: ExperimentSpec, todo: list[RunJob], session: str, marker: Path, every_s: float,
-                     stream: TextIO, saver: PeriodicArchive | None, outcomes: list[Outcome],
-                     refs: dict[object, RunJob]) -> None:
-    """Submit every job as a Ray task and wait for them all, filling ``outcomes``; ``refs`` holds the tasks
-    still running (what an interrupt has to stop)."""
-    import ray
-
-    largest = _largest_node_cpus()
-    remote = ray.remote(execute)
-    for job in todo:
-        if job.cores > largest:
-            outcomes.append(Outcome(job.name, "failed", f"needs {job.cores} cores (env.workers); the largest "
-                                                        f"node has {largest}"))
-            continue
-        refs[remote.options(num_cpus=job.cores, max_retries=0, name=job.name).remote(job, session, marker)] = job
-    with Board(f"experiment {spec.name}", todo, session, every_s, stream) as board:
-        for outcome in outcomes:
-            board.finished(outcome.name, failed=True)
-        while refs:
-            ready, _ = ray.wait(list(refs), num_returns=1, timeout=1.0)
-            for ref in ready:
-                job = refs.pop(ref)
-                try:
-                    outcome = ray.get(ref)
-                except ray.exceptions.RayError as exc:
-                    outcome = _crashed(job, exc)
-                outcomes.append(outcome)
-                board.finished(job.name, failed=outcome.state != "done")
-                _print_outcome(outcome, job, stream)
-            board.update()
-            _save(saver, stream)
-
-
 def _run_on_ray(spec: ExperimentSpec, todo: list[RunJob], runs_root: Path, address: str | None, every_s: float,
                 stream: TextIO, saver: PeriodicArchive | None) -> list[Outcome]:
     _connect(address)
@@ -177,26 +144,45 @@ def _run_on_ray(spec: ExperimentSpec, todo: list[RunJob], runs_root: Path, addre
     outcomes: list[Outcome] = []
     refs: dict[object, RunJob] = {}
     t0 = time.monotonic()
-    interrupted = False
     try:
         with sigterm_as_interrupt():  # after ray.init, whose own handler exits without the lines below
-            _submit_and_wait(spec, todo, session, marker, every_s, stream, saver, outcomes, refs)
+            largest = _largest_node_cpus()
+            remote = ray.remote(execute)
+            for job in todo:
+                if job.cores > largest:
+                    outcomes.append(Outcome(job.name, "failed", f"needs {job.cores} cores (env.workers); the "
+                                                                f"largest node has {largest}"))
+                    continue
+                ref = remote.options(num_cpus=job.cores, max_retries=0, name=job.name).remote(job, session, marker)
+                refs[ref] = job
+            with Board(f"experiment {spec.name}", todo, session, every_s, stream) as board:
+                for outcome in outcomes:
+                    board.finished(outcome.name, failed=True)
+                while refs:
+                    ready, _ = ray.wait(list(refs), num_returns=1, timeout=1.0)
+                    for ref in ready:
+                        job = refs.pop(ref)
+                        try:
+                            outcome = ray.get(ref)
+                        except ray.exceptions.RayError as exc:
+                            outcome = _crashed(job, exc)
+                        outcomes.append(outcome)
+                        board.finished(job.name, failed=outcome.state != "done")
+                        _print_outcome(outcome, job, stream)
+                    board.update()
+                    _save(saver, stream)
     except KeyboardInterrupt:
-        interrupted = True
+        for ref in refs:
+            ray.cancel(ref, force=True)
+        print(f"interrupted: {len(refs)} runs stopped; `prpd experiment run {spec.name}` resumes them from their "
+              "checkpoints", file=stream, flush=True)
         raise
     finally:
-        try:
-            if interrupted:
-                print(f"interrupted: {len(refs)} runs stopped; `prpd experiment run {spec.name}` resumes them "
-                      "from their checkpoints", file=stream, flush=True)
-                for ref in refs:
-                    ray.cancel(ref, force=True)
-        finally:
-            # before ray.shutdown, which may not return once a SIGTERM to the whole process group (`timeout`, a
-            # job scheduler, Ctrl-C) has stopped Ray's own processes too; the archive needs no Ray
-            _save(saver, stream, force=True)
-            marker.unlink(missing_ok=True)
-            ray.shutdown()
+        # before ray.shutdown, which may not return once a SIGTERM to the whole process group (`timeout`, a job
+        # scheduler, Ctrl-C) has stopped Ray's own processes too; the archive needs no Ray
+        _save(saver, stream, force=True)
+        marker.unlink(missing_ok=True)
+        ray.shutdown()
     failed = sum(o.state != "done" for o in outcomes)
     print(f"experiment {spec.name}: {len(outcomes) - failed} runs done, {failed} failed in "
           f"{(time.monotonic() - t0) / 60:.1f} min", file=stream, flush=True)

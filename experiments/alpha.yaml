@@ -1,6 +1,6 @@
 # Paper, "Effect of Conservative Policy Transfer" (fig. alpha, panel a): the policy mixture rate α optimised
 # (eq. 7) against a constant α = 0 (no previous policy) and α = 1 (the previous policy, no optimisation).
-# α = opt is learning_time's PRPD runs (seeds 0-2, the same folders).
+# α = opt is ablation_baseline's PRPD runs (seeds 0-2, the same folders).
 description: policy mixture rate α optimised against α = 0 and α = 1
 paper: "fig. alpha (a: samples to each rung's target for each α pattern)"
 base: configs/prpd_cpu.yaml
@@ -8,7 +8,7 @@ base: configs/prpd_cpu.yaml
 overlay: {schedule: {final_test: evaluation}}
 seeds: [0, 1, 2]
 runs:
-  opt: {from: learning_time/prpd, seeds: [0, 1, 2], label: "α = opt"}
+  opt: {from: ablation_baseline/prpd, seeds: [0, 1, 2], label: "α = opt"}
   alpha0: {label: "α = 0", overlay: {transfer: {alpha: 0.0}}}
   alpha1: {label: "α = 1", overlay: {transfer: {alpha: 1.0}}}
 evaluations:

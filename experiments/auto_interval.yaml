@@ -13,7 +13,7 @@ seeds: [0, 1, 2]
 runs:
   auto: {label: "auto ΔR", overlay: {schedule: {ladder: [70, 60, 50, 40, 30], auto_interval: true}}}
   dr10: {from: interval/dr10, seeds: [0, 1, 2], label: "ΔR = 10"}
-  dr20: {from: learning_time/prpd, seeds: [0, 1, 2], label: "ΔR = 20"}
+  dr20: {from: ablation_baseline/prpd, seeds: [0, 1, 2], label: "ΔR = 20"}
 evaluations:
   - {resolution: finest, episodes: 100, dr: paper, seed: 12345}
 report:

@@ -1,6 +1,6 @@
 # Paper, "Influence of Different Resolution Scheduling" (fig. interval, panel b): the resolution interval ΔR
 # between rungs, from 70 to the CPU ladder's finest Δ30: ΔR = 10 (70-60-50-40-30), 20 (the CPU ladder,
-# learning_time's PRPD runs) and 40 (70-30).
+# ablation_baseline's PRPD runs) and 40 (70-30).
 description: resolution interval ΔR 10, 20 and 40 mm from Δ70 to Δ30
 paper: "fig. interval (b: samples to each rung's target for each ΔR)"
 base: configs/prpd_cpu.yaml
@@ -8,7 +8,7 @@ base: configs/prpd_cpu.yaml
 overlay: {schedule: {final_test: evaluation}}
 seeds: [0, 1, 2]
 runs:
-  dr20: {from: learning_time/prpd, seeds: [0, 1, 2], label: "ΔR = 20"}
+  dr20: {from: ablation_baseline/prpd, seeds: [0, 1, 2], label: "ΔR = 20"}
   dr10: {label: "ΔR = 10", overlay: {schedule: {ladder: [70, 60, 50, 40, 30]}}}
   dr40: {label: "ΔR = 40", overlay: {schedule: {ladder: [70, 30]}}}
 evaluations:

@@ -1,6 +1,6 @@
 # Paper, "Impact of Loss Term Balancing in PRPD" (fig. divide-partition, panel d): the weights of the
 # distillation loss c3 and of the Q loss c4 (eq. 10), one at a time around the paper's c3 = 0.5, c4 = 1
-# (learning_time's PRPD runs, the first group: each panel varies one weight and keeps the other there).
+# (ablation_baseline's PRPD runs, the first group: each panel varies one weight and keeps the other there).
 description: loss weights c3 (distillation) 0.1, 0.5, 2 and c4 (Q) 0.25, 1, 4
 paper: "fig. divide-partition (d: samples and time to the final target against c3 and c4)"
 base: configs/prpd_cpu.yaml
@@ -8,7 +8,7 @@ base: configs/prpd_cpu.yaml
 overlay: {schedule: {final_test: evaluation}}
 seeds: [0, 1, 2]
 runs:
-  paper: {from: learning_time/prpd, seeds: [0, 1, 2], label: "c3 = 0.5, c4 = 1"}
+  paper: {from: ablation_baseline/prpd, seeds: [0, 1, 2], label: "c3 = 0.5, c4 = 1"}
   c3_0p1: {label: "c3 = 0.1", overlay: {transfer: {c3: 0.1}}}
   c3_2: {label: "c3 = 2", overlay: {transfer: {c3: 2.0}}}
   c4_0p25: {label: "c4 = 0.25", overlay: {transfer: {c4: 0.25}}}

@@ -1,0 +1,67 @@
+"""The report's paragraph on the code each group trained at, read from the runs' run_info.json against a real git
+repository made in tmp_path: runs of one seed are called paired only when no commit between them changed the
+simulator or the trainer."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+from prpd_core.experiments.report import FINISHED, RunResult
+from prpd_core.experiments.spec import load_spec
+from prpd_core.experiments.training_code import code_line, commits_between
+from tests.experiments.conftest import TOY_BASE, write_spec
+
+
+def _commit(repo: Path, path: str) -> str:
+    """Commit a change to ``path`` in ``repo``; returns the commit."""
+    file = repo / path
+    file.parent.mkdir(parents=True, exist_ok=True)
+    file.write_text(file.read_text() + "x\n" if file.exists() else "x\n")
+    git = ["git", "-C", str(repo), "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run([*git, "add", path], check=True)
+    subprocess.run([*git, "commit", "-q", "-m", path], check=True)
+    return subprocess.run([*git, "rev-parse", "HEAD"], check=True, capture_output=True, text=True).stdout.strip()
+
+
+def _results(specs: Path, tmp_path: Path, commits: dict[str, list[str]]) -> tuple[object, list[RunResult]]:
+    """A two-group spec at seed 0 whose runs started at the given commits (one per start)."""
+    write_spec(specs, "pair", TOY_BASE + "runs:\n  a: {label: A}\n  b: {label: B}\n"
+               "report: {table: [runs], figure: learning_time}\n")
+    spec = load_spec("pair", specs)
+    results = []
+    for job in spec.jobs(tmp_path / "runs"):
+        job.run_dir.mkdir(parents=True)
+        starts = [{"iteration": 0, "versions": {"git_commit": c}} for c in commits[job.group]]
+        (job.run_dir / "run_info.json").write_text(json.dumps({"starts": starts}))
+        results.append(RunResult(job, FINISHED, summary={"wall_s": 1.0, "finished": True}))
+    return spec, results
+
+
+def test_runs_are_called_paired_only_when_no_commit_between_them_touched_the_training_code(
+        specs: Path, tmp_path: Path) -> None:
+    repo = tmp_path / "repo"
+    subprocess.run(["git", "init", "-q", str(repo)], check=True)
+    first = _commit(repo, "README.md")
+    sim = _commit(repo, "prpd_core/sim/scene.py")
+    docs = _commit(repo, "docs/notes.md")
+    assert commits_between(first, docs, repo) == 1 and commits_between(sim, docs + "-dirty", repo) == 0
+    assert commits_between(first, "0" * 40, repo) is None  # a commit this repository does not have
+
+    spec, results = _results(specs, tmp_path / "same", {"a": [sim], "b": [sim]})
+    assert code_line(spec, results, repo) == f"Every run trained at commit {sim[:12]}."
+
+    spec, results = _results(specs, tmp_path / "docs", {"a": [sim], "b": [sim, docs]})
+    line = code_line(spec, results, repo)
+    assert f"B: {sim[:12]}, {docs[:12]}" in line and "are paired across groups" in line
+
+    spec, results = _results(specs, tmp_path / "apart", {"a": [first], "b": [docs]})
+    line = code_line(spec, results, repo)
+    assert "different code (up to 1 commit to prpd_core/sim and prpd_core/rl apart)" in line
+    assert "independent draws" in line
+
+
+def test_no_paragraph_before_any_run_has_trained(specs: Path, tmp_path: Path) -> None:
+    spec, results = _results(specs, tmp_path, {"a": [], "b": []})
+    assert code_line(spec, results) == ""

@@ -13,16 +13,16 @@ from prpd_core.experiments.spec import COLUMNS, FIGURES, SPEC_DIR, Evaluation, l
 from prpd_core.machine import machine_cores
 from tests.experiments.conftest import TOY_BASE, write_spec
 
-SHIPPED = ["alpha", "auto_interval", "cross_resolution", "dr_gap", "headline_d20", "headline_d20_from50", "interval",
-           "learning_time", "loss_scale", "middle_target", "offpolicy_d70", "time_vs_samples", "toy_two_runs"]
+SHIPPED = ["ablation_baseline", "alpha", "auto_interval", "cross_resolution", "dr_gap", "headline_d20",
+           "headline_d20_from50", "interval", "learning_time", "loss_scale", "middle_target", "offpolicy_d70",
+           "time_vs_samples", "toy_two_runs"]
 
 
 def test_shipped_specs_load_with_their_runs() -> None:
     assert spec_names() == SHIPPED
     sizes = {name: len(load_spec(name).jobs(Path("/r"))) for name in SHIPPED}
-    assert sizes == {"alpha": 9, "auto_interval": 9, "cross_resolution": 9, "dr_gap": 6, "headline_d20": 10,
-                     "headline_d20_from50": 10, "interval": 9,
-                     "learning_time": 19,
+    assert sizes == {"ablation_baseline": 3, "alpha": 9, "auto_interval": 9, "cross_resolution": 9, "dr_gap": 6,
+                     "headline_d20": 10, "headline_d20_from50": 10, "interval": 9, "learning_time": 19,
                      "loss_scale": 15, "middle_target": 9, "offpolicy_d70": 8, "time_vs_samples": 36, "toy_two_runs": 2}
     jobs = load_spec("learning_time").jobs(Path("/r"))
     assert [j.name for j in jobs[:6]] == ["prpd/seed0", "fixed30/seed0", "fixed50/seed0", "fixed70/seed0",
@@ -68,7 +68,9 @@ def test_a_group_from_another_spec_shares_its_run_folders() -> None:
     assert cross["fixed30/seed2"] == own["fixed30/seed2"] == root / "learning_time" / "fixed30" / "seed2"
     assert "fixed30/seed3" not in cross  # three of learning_time's five seeds
     alpha = {j.name: j for j in load_spec("alpha").jobs(root)}
-    assert alpha["opt/seed1"].run_dir == own["prpd/seed1"]
+    baseline = {j.name: j.run_dir for j in load_spec("ablation_baseline").jobs(root)}
+    assert alpha["opt/seed1"].run_dir == baseline["prpd/seed1"] == root / "ablation_baseline" / "prpd" / "seed1"
+    assert alpha["opt/seed1"].config.to_dict() == load_spec("learning_time").jobs(root)[5].config.to_dict()
     assert alpha["alpha1/seed1"].run_dir == root / "alpha" / "alpha1" / "seed1"
 
 
@@ -135,8 +137,8 @@ def test_bad_specs_give_one_line_naming_the_key(specs: Path, text: str, message:
 
 
 def test_an_unknown_spec_lists_the_known_ones() -> None:
-    with pytest.raises(PrpdError, match=r"no experiment 'nope' in .*experiments \(known: alpha, auto_interval, "
-                                        r"cross_resolution, dr_gap, headline_d20, headline_d20_from50, interval"):
+    with pytest.raises(PrpdError, match=r"no experiment 'nope' in .*experiments \(known: ablation_baseline, alpha, "
+                                        r"auto_interval, cross_resolution, dr_gap, headline_d20"):
         load_spec("nope", SPEC_DIR)
 
 

@@ -21,3 +21,16 @@ def cpu_ticks() -> tuple[int, int] | None:
         return None
     busy_and_idle = fields[:8]  # user nice system idle iowait irq softirq steal (guest time is inside user)
     return sum(busy_and_idle), fields[7] if len(fields) > 7 else 0
+
+
+def cpu_model() -> str:
+    """The CPU's model name from /proc/cpuinfo ("unknown" where there is none). Floating point in the update
+    differs between CPU models, so runs of one seed and config are the same run only on the same model."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown"

@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from prpd_core import __version__
-from prpd_core.machine import machine_cores
+from prpd_core.machine import cpu_model, machine_cores
 
 _REPO = Path(__file__).resolve().parents[1]
 
@@ -28,9 +28,10 @@ def git_commit() -> str:
 
 
 def versions() -> dict:
-    """The software and machine a run or evaluation ran on (its cores, for reading its wall times)."""
+    """The software and machine a run or evaluation ran on: its cores, for reading its wall times, and its CPU model
+    and the vector instructions torch uses, for telling whether two runs of one seed can be the same run."""
     return {
         "python": platform.python_version(), "torch": torch.__version__, "numpy": np.__version__,
         "prpd_core": __version__, "git_commit": git_commit(), "platform": platform.platform(),
-        "cpus": machine_cores(),
+        "cpus": machine_cores(), "cpu_model": cpu_model(), "cpu_capability": torch.backends.cpu.get_cpu_capability(),
     }

@@ -1,6 +1,6 @@
-"""The report's paragraph on the code each group trained at, read from the runs' run_info.json against a real git
-repository made in tmp_path: runs of one seed are called paired only when no commit between them changed the
-simulator or the trainer."""
+"""The report's paragraph on the code and CPU each group trained on, read from the runs' run_info.json against a
+real git repository made in tmp_path: runs of one seed are called paired only when no commit between them changed
+the simulator or the trainer and every start recorded one CPU model."""
 
 from __future__ import annotations
 
@@ -25,15 +25,19 @@ def _commit(repo: Path, path: str) -> str:
     return subprocess.run([*git, "rev-parse", "HEAD"], check=True, capture_output=True, text=True).stdout.strip()
 
 
-def _results(specs: Path, tmp_path: Path, commits: dict[str, list[str]]) -> tuple[object, list[RunResult]]:
-    """A two-group spec at seed 0 whose runs started at the given commits (one per start)."""
+EPYC = {"cpu_model": "AMD EPYC", "cpu_capability": "AVX512"}
+XEON = {"cpu_model": "Intel Xeon", "cpu_capability": "AVX2"}
+
+
+def _results(specs: Path, tmp_path: Path, commits: dict[str, list[tuple[str, dict]]]) -> tuple[object, list[RunResult]]:
+    """A two-group spec at seed 0 whose runs started at the given commits on the given CPUs (one per start)."""
     write_spec(specs, "pair", TOY_BASE + "runs:\n  a: {label: A}\n  b: {label: B}\n"
                "report: {table: [runs], figure: learning_time}\n")
     spec = load_spec("pair", specs)
     results = []
     for job in spec.jobs(tmp_path / "runs"):
         job.run_dir.mkdir(parents=True)
-        starts = [{"iteration": 0, "versions": {"git_commit": c}} for c in commits[job.group]]
+        starts = [{"iteration": 0, "versions": {"git_commit": c, **cpu}} for c, cpu in commits[job.group]]
         (job.run_dir / "run_info.json").write_text(json.dumps({"starts": starts}))
         results.append(RunResult(job, FINISHED, summary={"wall_s": 1.0, "finished": True}))
     return spec, results
@@ -49,17 +53,25 @@ def test_runs_are_called_paired_only_when_no_commit_between_them_touched_the_tra
     assert commits_between(first, docs, repo) == 1 and commits_between(sim, docs + "-dirty", repo) == 0
     assert commits_between(first, "0" * 40, repo) is None  # a commit this repository does not have
 
-    spec, results = _results(specs, tmp_path / "same", {"a": [sim], "b": [sim]})
-    assert code_line(spec, results, repo) == f"Every run trained at commit {sim[:12]}."
-
-    spec, results = _results(specs, tmp_path / "docs", {"a": [sim], "b": [sim, docs]})
+    spec, results = _results(specs, tmp_path / "same", {"a": [(sim, EPYC)], "b": [(sim, EPYC)]})
     line = code_line(spec, results, repo)
-    assert f"B: {sim[:12]}, {docs[:12]}" in line and "are paired across groups" in line
+    assert f"A: {sim[:12]} (AMD EPYC, AVX512); B: {sim[:12]} (AMD EPYC, AVX512)." in line
+    assert "runs of one seed are paired across groups" in line
 
-    spec, results = _results(specs, tmp_path / "apart", {"a": [first], "b": [docs]})
+    spec, results = _results(specs, tmp_path / "docs", {"a": [(sim, EPYC)], "b": [(sim, EPYC), (docs, EPYC)]})
     line = code_line(spec, results, repo)
-    assert "different code (up to 1 commit to prpd_core/sim and prpd_core/rl apart)" in line
-    assert "independent draws" in line
+    assert f"B: {sim[:12]} (AMD EPYC, AVX512), {docs[:12]} (AMD EPYC, AVX512)." in line and "are paired" in line
+
+    spec, results = _results(specs, tmp_path / "apart", {"a": [(first, EPYC)], "b": [(docs, EPYC)]})
+    line = code_line(spec, results, repo)
+    assert line.endswith("independent draws, not the same run up to where their configs part: they trained at "
+                         "different code (up to 1 commit to prpd_core/sim and prpd_core/rl apart).")
+
+    spec, results = _results(specs, tmp_path / "cpus", {"a": [(sim, EPYC)], "b": [(sim, XEON)]})
+    assert code_line(spec, results, repo).endswith("configs part: on different CPU models.")
+    spec, results = _results(specs, tmp_path / "old", {"a": [(sim, EPYC)], "b": [(sim, {})]})
+    line = code_line(spec, results, repo)
+    assert f"B: {sim[:12]} (CPU not recorded)" in line and line.endswith("did not record their CPU model.")
 
 
 def test_no_paragraph_before_any_run_has_trained(specs: Path, tmp_path: Path) -> None:

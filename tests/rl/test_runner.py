@@ -47,7 +47,7 @@ def test_prpd_on_toy_learns_and_shifts(tmp_path) -> None:
     with pytest.raises(PolicyFileError, match="layout"):  # the ROS node's default: excavation layout
         load_policy(result.policy_path)
     info = json.loads((tmp_path / "run_info.json").read_text())
-    assert {"python", "torch", "git_commit"} <= set(info["starts"][0]["versions"])
+    assert {"python", "torch", "git_commit", "cpu_model", "cpu_capability"} <= set(info["starts"][0]["versions"])
     assert (tmp_path / "config.yaml").exists()
 
 

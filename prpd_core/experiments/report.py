@@ -17,9 +17,9 @@ import numpy as np
 from prpd_core.experiments import drop, periodic_stop, ratio, rundir
 from prpd_core.experiments.figures import draw
 from prpd_core.experiments.milestones import Reached, first_reach
+from prpd_core.experiments.pairing import pairing_lines
 from prpd_core.experiments.pooled_time import pooled_times
 from prpd_core.experiments.spec import REPO, Evaluation, ExperimentSpec, RunJob
-from prpd_core.experiments.training_code import code_line
 from prpd_core.rl.metrics import throughput
 
 FINISHED, PARTIAL, FAILED, MISSING, CONFLICT = "finished", "partial", "failed", "missing", "conflict"
@@ -319,7 +319,7 @@ def write_report(spec: ExperimentSpec, runs_root: Path, out_dir: Path, command: 
         *([milestone_line(spec), ""] if spec.milestones else []),
         final_test_line(spec), "",
         *([line, ""] if (line := load_line(results)) else []),
-        *([line, ""] if (line := code_line(spec, results)) else []),
+        *pairing_lines(spec, results),
         *ratio_lines(spec, results),
         *drop_lines(spec, results),
         f"![{spec.name}]({figure.name})", "",

@@ -1,0 +1,68 @@
+"""Whether a report's groups compare seed for seed: where each group's runs trained (the git commit and CPU model of
+each start, from ``run_info.json``), and for how many iterations each run agrees to the last digit with the run of
+the same seed in the first group that has one (its metrics).
+
+The trainer is deterministic given seed, config, code and CPU model, so an ablated run and its baseline at one
+seed are the same run until their configs part (α = 0 and the baseline: through the first rung), and then a
+paired comparison. At other code, or on another CPU model (floating point in the update differs between
+models), they part at once and are independent draws, compared only by their means.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from prpd_core.experiments import rundir
+from prpd_core.experiments.spec import ExperimentSpec
+
+AGREE_KEYS = ("surrogate", "reward_per_step")
+"""The metrics two iterations must share exactly to count as the same iteration."""
+
+
+def starts(run_dir: Path) -> list[str]:
+    """Each start of the run (a resumed run has several), oldest first, as "COMMIT (CPU)"."""
+    shown = []
+    for s in (rundir.read_json(run_dir / rundir.RUN_INFO) or {}).get("starts") or []:
+        v = s.get("versions", {})
+        cpu = f"{v['cpu_model']}, {v.get('cpu_capability', '?')}" if v.get("cpu_model") else "CPU not recorded"
+        shown.append(f"{str(v.get('git_commit') or 'unknown')[:12]} ({cpu})")
+    return shown
+
+
+def agreeing_iterations(first: list[dict], second: list[dict]) -> int:
+    """How many leading iterations of two runs' metrics are the same to the last digit."""
+    n = 0
+    for a, b in zip(first, second, strict=False):
+        if a.get("iteration") != b.get("iteration") or any(a.get(k) != b.get(k) for k in AGREE_KEYS):
+            break
+        n += 1
+    return n
+
+
+def pairing_lines(spec: ExperimentSpec, results: list) -> list[str]:
+    """The report's paragraph on where the groups trained and how far their runs of one seed agree; empty before
+    any run has trained."""
+    labels = {g.name: g.label for g in spec.groups}
+    order = {g.name: i for i, g in enumerate(spec.groups)}
+    trained = sorted((r for r in results if r.metrics), key=lambda r: (order[r.job.group], r.job.seed))
+    if not trained:
+        return []
+    where: dict[str, list[str]] = {}
+    for r in trained:
+        found = where.setdefault(r.job.group, [])
+        found += [s for s in dict.fromkeys(starts(r.job.run_dir)) if s not in found]
+    text = ("Commit and CPU of each start of each group's runs: "
+            + "; ".join(f"{labels[g]}: {', '.join(found) or 'not recorded'}" for g, found in where.items()) + ".")
+    seeds = []
+    for seed in sorted({r.job.seed for r in trained}):
+        runs = [r for r in trained if r.job.seed == seed]
+        if len(runs) < 2:
+            continue
+        ref = runs[0]
+        counts = ", ".join(f"{labels[r.job.group]} for {agreeing_iterations(ref.metrics, r.metrics)}" for r in runs[1:])
+        seeds.append(f"seed {seed}, with {labels[ref.job.group]}: {counts}")
+    if seeds:
+        text += (" Iterations each run agrees to the last digit (update surrogate and reward) with the run of its "
+                 "seed in the first group that has one, which it does until their configs part if it trained at the "
+                 "same code on the same CPU model, and not at all otherwise: " + "; ".join(seeds) + ".")
+    return [text, ""]

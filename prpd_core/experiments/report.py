@@ -58,11 +58,21 @@ def collect(spec: ExperimentSpec, runs_root: Path) -> list[RunResult]:
         elif failed:
             result.state, result.note = FAILED, f"failed: {failed} (log: {job.run_dir / rundir.LOG})"
         elif found.state == rundir.RESUME:
-            last = result.metrics[-1]["iteration"] + 1 if result.metrics else 0
             result.state = PARTIAL
-            result.note = f"stopped at iteration {last}: running, or interrupted (`run` resumes it)"
+            result.note = f"{_so_far(result.metrics)}: running, or interrupted (`run` resumes it)"
         results.append(result)
     return results
+
+
+def _so_far(metrics: list[dict]) -> str:
+    """Where an unfinished run stands, from its last metrics record."""
+    if not metrics:
+        return "stopped at iteration 0"
+    last = metrics[-1]
+    recent = [m["success"] for m in metrics[-10:] if m.get("resolution") == last["resolution"]]
+    return (f"stopped at iteration {last['iteration'] + 1} ({last['samples'] / 1e6:.2f} M samples, "
+            f"{last['wall_s'] / 3600:.2f} h so far; at Δ{last['resolution']:g}, training success "
+            f"{np.mean(recent):.2f}, the mean of its last {len(recent)} iterations there)")
 
 
 def mean_std(values: list[float], digits: int, planned: int) -> str:

@@ -8,6 +8,7 @@ import fcntl
 import io
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -150,7 +151,9 @@ def test_an_interrupted_run_resumes_from_its_checkpoint(specs: Path, tmp_path: P
     partial = tmp_path / "kept" / "long" / "data" / "only-seed0-partial"
     assert (partial / "checkpoint.pt").read_bytes() == (run / "checkpoint.pt").read_bytes()
     assert experiment("report", "long", "--specs", str(specs), "--runs", str(runs), "--out", str(tmp_path)) == 0
-    assert "- `only/seed0`: stopped at iteration" in (tmp_path / "long" / "README.md").read_text()
+    assert re.search(r"- `only/seed0`: stopped at iteration \d+ \(0\.\d\d M samples, 0\.\d\d h so far; at Δ\d+, "
+                     r"training success \d\.\d\d, the mean of its last \d+ iterations there\): running, or "
+                     r"interrupted", (tmp_path / "long" / "README.md").read_text())
     capsys.readouterr()
 
     assert experiment("run", "long", "--specs", str(specs), "--runs", str(runs), *kept) == 0

@@ -260,11 +260,12 @@ def sweep(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable[[str],
             (m, s), (h, hs) = _mean_std([d["samples"] / 1e6 for d in done]), _mean_std([d["wall_s"] / 3600
                                                                                         for d in done])
             reached = all(d.get("finished") for d in done)
-            ax.errorbar(x, m, yerr=_bar(m, s), fmt="o", color="tab:blue", mfc="tab:blue" if reached else "white",
-                        capsize=3)
-            twin.errorbar(x, h, yerr=_bar(h, hs), fmt="s", color="tab:red", mfc="tab:red" if reached else "white",
-                          capsize=3)
-            ax.annotate(f"n={len(done)}", (x, m), xytext=(6, 0), textcoords="offset points", fontsize=7)
+            # samples left of the tick and time right of it: time grows with samples, so at one x they overlap
+            ax.errorbar(x - 0.08, m, yerr=_bar(m, s), fmt="o", color="tab:blue",
+                        mfc="tab:blue" if reached else "white", capsize=3)
+            twin.errorbar(x + 0.08, h, yerr=_bar(h, hs), fmt="s", color="tab:red",
+                          mfc="tab:red" if reached else "white", capsize=3)
+            ax.annotate(f"n={len(done)}", (x + 0.08, m), xytext=(8, 0), textcoords="offset points", fontsize=7)
         ax.set_xticks(range(len(members)), [f"{_config_value(g, key)}" for g, _ in members])
         ax.set_xlim(-0.5, len(members) - 0.5)
         ax.set_xlabel(key)

@@ -22,7 +22,7 @@ AGREE_KEYS = ("surrogate", "reward_per_step")
 def starts(run_dir: Path) -> list[str]:
     """Each start of the run (a resumed run has several), oldest first, as "COMMIT (CPU)"."""
     shown = []
-    for s in (rundir.read_json(run_dir / rundir.RUN_INFO) or {}).get("starts") or []:
+    for s in rundir.run_starts(run_dir):
         v = s.get("versions", {})
         cpu = f"{v['cpu_model']}, {v.get('cpu_capability', '?')}" if v.get("cpu_model") else "CPU not recorded"
         shown.append(f"{str(v.get('git_commit') or 'unknown')[:12]} ({cpu})")

@@ -241,7 +241,7 @@ def load_line(results: list[RunResult]) -> str:
         if not loads:
             continue
         steal = [m["cpu_steal"] for m in r.metrics if "cpu_steal" in m]
-        starts = (rundir.read_json(r.job.run_dir / rundir.RUN_INFO) or {}).get("starts") or [{}]
+        starts = rundir.run_starts(r.job.run_dir) or [{}]
         cpus = starts[-1].get("versions", {}).get("cpus")
         parts.append(f"{r.job.group}/seed{r.job.seed} load {np.mean(loads):.1f}" + (f" on {cpus} cores" if cpus else "")
                      + (f", steal {100 * np.mean(steal):.0f} %" if steal else ""))

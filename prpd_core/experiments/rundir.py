@@ -96,6 +96,12 @@ def assess(job: RunJob) -> Assessment:
     return Assessment(NEW)
 
 
+def run_starts(run_dir: Path) -> list[dict]:
+    """The records of ``run_info.json`` for each start of the run (a resumed run has several), oldest first; empty
+    where there is none or it is unreadable."""
+    return (read_json(run_dir / RUN_INFO) or {}).get("starts") or []
+
+
 def last_record(run_dir: Path) -> dict | None:
     """The last whole line of ``metrics.jsonl`` (read from the end: the file grows by one line an iteration)."""
     try:

@@ -7,7 +7,7 @@
 - ``drop`` (paper table real-rock, issue 19's DR gap): the evaluations side by side, each group's success as a
   bar with its seeds as dots, and the paper's pair (``report.drop.paper``) hatched at the end.
 - ``rung_samples`` (paper fig. alpha / interval / middle_threshold): boxes of the samples at which each rung's
-  target was reached, per group, and the mean training time to there dashed.
+  target was reached, per group, each run a diamond, and the mean training time to there dashed.
 - ``sweep`` (paper fig. divide-partition, loss scale): samples and time to the final target against each
   swept config key; a panel holds the groups that keep the other swept keys at the first group's values.
 
@@ -223,6 +223,8 @@ def rung_samples(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable
         if boxes:
             ax.boxplot(boxes, positions=pos, widths=width * 0.85, patch_artist=True, manage_ticks=False,
                        boxprops={"facecolor": colour, "alpha": 0.5}, medianprops={"color": "black"})
+            for x, samples in zip(pos, boxes, strict=True):  # each run's own point, so one run per group shows
+                ax.plot([x] * len(samples), samples, "D", color=colour, mec="black", mew=0.5, ms=5, zorder=3)
             twin.plot(pos, hours, "--o", color=colour, ms=3)
         label = f"{group.label}, {sum(map(bool, reach))} of {len(runs)} runs"  # the runs past a rung so far
         handles.append(Patch(facecolor=colour, alpha=0.5, label=label))

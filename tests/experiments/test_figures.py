@@ -59,3 +59,21 @@ def test_error_bars_stay_inside_their_range() -> None:
     # a time of 0.5 ± 0.8 h may not reach below 0 h, a success of 0.95 ± 0.1 not above 1
     np.testing.assert_allclose(figures._bar(0.5, 0.8), [[0.5], [0.8]])
     np.testing.assert_allclose(figures._bar([0.95, 0.5], [0.1, 0.1], high=1.0), [[0.1, 0.1], [0.05, 0.1]])
+
+
+def test_rung_samples_marks_each_run_so_a_lone_run_shows_in_its_colour() -> None:
+    ladder = SimpleNamespace(schedule=SimpleNamespace(resolutions=lambda: [70.0, 30.0]))
+    groups = [SimpleNamespace(name=n, label=n, configs={0: ladder}) for n in ("a", "b")]
+
+    def result(group: str, reach: dict[float, float]) -> SimpleNamespace:
+        metrics = [{"resolution": d, "samples": s * 1e6, "wall_s": 360.0, "event": "shift" if d == 70 else "done"}
+                   for d, s in reach.items()]
+        return SimpleNamespace(job=SimpleNamespace(group=group), metrics=metrics)
+
+    results = [result("a", {70.0: 1.0, 30.0: 2.0}), result("a", {70.0: 1.5}), result("b", {70.0: 0.5})]
+    ax = Figure().subplots()
+    figures.rung_samples(SimpleNamespace(groups=groups), results, lambda name: ax)
+    marks = sorted((line.get_color(), tuple(np.round(line.get_xdata(), 1)), tuple(line.get_ydata()))
+                   for line in ax.lines if line.get_marker() == "D")
+    # group a left of each tick (two runs at Δ70, one at Δ30), b right of Δ70; no box line stands in for a run
+    assert marks == [("C0", (-0.2, -0.2), (1.0, 1.5)), ("C0", (0.8,), (2.0,)), ("C1", (0.2,), (0.5,))]

@@ -1,6 +1,8 @@
 # Paper, "Impact of Loss Term Balancing in PRPD" (fig. divide-partition, panel d): the weights of the
 # distillation loss c3 and of the Q loss c4 (eq. 10), one at a time around the paper's c3 = 0.5, c4 = 1
 # (ablation_baseline's PRPD runs, the first group: each panel varies one weight and keeps the other there).
+# c3 acts from the first shift on; c4 from the first update, through the gradient-norm clip that the actor
+# shares with Q (docs/prpd.md, "Q"), so the c4 arms part from their baseline at Δ70 already.
 description: loss weights c3 (distillation) 0.1, 0.5, 2 and c4 (Q) 0.25, 1, 4
 paper: "fig. divide-partition (d: samples and time to the final target against c3 and c4)"
 base: configs/prpd_cpu.yaml

@@ -154,8 +154,10 @@ class Learner:
                 self._adapt_learning_rate(float(terms["approx_kl"]))
                 self.optimizer.zero_grad(set_to_none=True)
                 terms["total"].backward()
-                torch.nn.utils.clip_grad_norm_(params, self.ppo.max_grad_norm)
+                norm = float(torch.nn.utils.clip_grad_norm_(params, self.ppo.max_grad_norm))
                 self.optimizer.step()
+                # the summed gradient's norm before the clip, and whether the clip cut it (c4 acts through it)
+                terms["grad_norm"], terms["grad_clipped"] = norm, float(norm > self.ppo.max_grad_norm)
                 for k, v in terms.items():
                     sums[k] = sums.get(k, 0.0) + float(v.detach() if isinstance(v, torch.Tensor) else v)
                 count += 1

@@ -1,6 +1,6 @@
 """Whether a report's groups compare seed for seed: where each group's runs trained (the git commit and CPU model of
 each start, from ``run_info.json``), and for how many iterations each run agrees to the last digit with the run of
-the same seed in the first group that has one (its metrics).
+the same seed in the first group that has one (its metrics), with the ratio of the time those iterations took each.
 
 The trainer is deterministic given seed, config, code and CPU model, so an ablated run and its baseline at one
 seed are the same run until their configs part (α = 0 and the baseline: through the first rung), and then a
@@ -39,6 +39,21 @@ def agreeing_iterations(first: list[dict], second: list[dict]) -> int:
     return n
 
 
+def shared_time_ratio(first: list[dict], second: list[dict], n: int) -> float | None:
+    """The time the second run's first ``n`` iterations took over the first run's: the same work, so the ratio is
+    how fast the host ran each (None without shared iterations or their times)."""
+    times = [[r.get("time_iteration_s") for r in rows[:n]] for rows in (first, second)]
+    if n == 0 or any(t is None for ts in times for t in ts) or not sum(times[0]):
+        return None
+    return sum(times[1]) / sum(times[0])
+
+
+def _agreement(ref: list[dict], other: list[dict]) -> str:
+    n = agreeing_iterations(ref, other)
+    ratio = shared_time_ratio(ref, other, n)
+    return f"{n}" + (f" (in {ratio:.2f}x the time)" if ratio is not None else "")
+
+
 def pairing_lines(spec: ExperimentSpec, results: list) -> list[str]:
     """The report's paragraph on where the groups trained and how far their runs of one seed agree; empty before
     any run has trained."""
@@ -59,10 +74,12 @@ def pairing_lines(spec: ExperimentSpec, results: list) -> list[str]:
         if len(runs) < 2:
             continue
         ref = runs[0]
-        counts = ", ".join(f"{labels[r.job.group]} for {agreeing_iterations(ref.metrics, r.metrics)}" for r in runs[1:])
+        counts = ", ".join(f"{labels[r.job.group]} for {_agreement(ref.metrics, r.metrics)}" for r in runs[1:])
         seeds.append(f"seed {seed}, with {labels[ref.job.group]}: {counts}")
     if seeds:
         text += (" Iterations each run agrees to the last digit (update surrogate and reward) with the run of its "
                  "seed in the first group that has one, which it does until their configs part if it trained at the "
-                 "same code on the same CPU model, and not at all otherwise: " + "; ".join(seeds) + ".")
+                 "same code on the same CPU model, and not at all otherwise; in brackets, the time those iterations "
+                 "took it over the time they took the first run, which is the same work, so how fast the host ran "
+                 "each (a wall-time difference within it is the host's): " + "; ".join(seeds) + ".")
     return [text, ""]

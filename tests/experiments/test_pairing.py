@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from prpd_core.experiments.pairing import agreeing_iterations, pairing_lines
+from prpd_core.experiments.pairing import agreeing_iterations, pairing_lines, shared_time_ratio
 from prpd_core.experiments.report import FINISHED, MISSING, RunResult
 from prpd_core.experiments.spec import load_spec
 from tests.experiments.conftest import TOY_BASE, write_spec
@@ -54,9 +54,18 @@ def test_the_paragraph_names_where_each_group_trained_and_counts_per_seed(specs:
     assert blank == ""
     assert text.startswith(f"Commit and CPU of each start of each group's runs: A: {'a' * 12} (AMD EPYC, AVX512), "
                            f"{'b' * 12} (CPU not recorded); B: {'a' * 12} (AMD EPYC, AVX512).")
-    assert text.endswith("CPU model, and not at all otherwise: seed 0, with A: B for 3.")
+    assert text.endswith("(a wall-time difference within it is the host's): seed 0, with A: B for 3.")
 
 
 def test_no_paragraph_before_any_run_has_trained(specs: Path, tmp_path: Path) -> None:
     spec, results = _results(specs, tmp_path, {})
     assert pairing_lines(spec, results) == []
+
+
+def test_the_shared_iterations_time_ratio_measures_the_hosts_speed(specs: Path, tmp_path: Path) -> None:
+    base = [{**r, "time_iteration_s": 2.0} for r in _rows(1, 2, 3)]
+    slower = [{**r, "time_iteration_s": t} for r, t in zip(_rows(1, 2, 7), (3.0, 2.5, 9.0), strict=True)]
+    assert shared_time_ratio(base, slower, 2) == 5.5 / 4.0  # the iterations after they part do not count
+    assert shared_time_ratio(base, slower, 0) is None and shared_time_ratio(_rows(1), _rows(1), 1) is None
+    spec, results = _results(specs, tmp_path, {("a", 0): ([EPYC], base), ("b", 0): ([EPYC], slower)})
+    assert pairing_lines(spec, results)[0].endswith("seed 0, with A: B for 2 (in 1.38x the time).")

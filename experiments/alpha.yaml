@@ -14,5 +14,5 @@ runs:
 evaluations:
   - {resolution: finest, episodes: 100, dr: paper, seed: 12345}
 report:
-  table: [runs, reached, samples, wall_h, rung_samples, evaluations]
+  table: [runs, reached, samples, wall_h, wall_h_pooled, rung_samples, evaluations]
   figure: rung_samples

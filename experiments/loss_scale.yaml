@@ -18,6 +18,6 @@ runs:
 evaluations:
   - {resolution: finest, episodes: 100, dr: paper, seed: 12345}
 report:
-  table: [runs, reached, samples, wall_h, evaluations]
+  table: [runs, reached, samples, wall_h, wall_h_pooled, evaluations]
   figure: sweep
   sweep: [transfer.c3, transfer.c4]

@@ -101,6 +101,7 @@ COLUMN_HEADERS: dict[str, Callable[[ExperimentSpec], list[str]]] = {
     "iterations": lambda spec: ["iterations"],
     "samples": lambda spec: ["samples [M]"],
     "wall_h": lambda spec: ["training time [h]"],
+    "wall_h_pooled": lambda spec: ["training time at pooled iteration costs [h]"],
     "rung_samples": lambda spec: [f"samples at Δ{r:g} [M]" for r in _rungs(spec)],
     "throughput": lambda spec: ["simulation [s/it]", "update [s/it]", "updates per sample",
                                 "wall per 1,000 samples [s]"],
@@ -112,8 +113,9 @@ COLUMN_HEADERS: dict[str, Callable[[ExperimentSpec], list[str]]] = {
 _SUMMARY_COLUMNS = {"iterations": ("iterations", 1, 0), "samples": ("samples", 1e6, 2), "wall_h": ("wall_s", 3600, 2)}
 
 
-def _row(spec: ExperimentSpec, runs: list[RunResult]) -> list[str]:
-    """One group's cells for the columns ``spec.table`` names."""
+def _row(spec: ExperimentSpec, runs: list[RunResult], pooled: dict[int, float]) -> list[str]:
+    """One group's cells for the columns ``spec.table`` names; ``pooled``: seed -> its finished run's training time
+    at pooled iteration costs."""
     done = [r.summary for r in runs if r.finished and r.summary]
     n = len(runs)
     bound = "≥ " if any(not s.get("finished") for s in done) else ""
@@ -126,6 +128,8 @@ def _row(spec: ExperimentSpec, runs: list[RunResult]) -> list[str]:
         elif column in _SUMMARY_COLUMNS:
             key, scale, digits = _SUMMARY_COLUMNS[column]
             row.append(bound + mean_std([s[key] / scale for s in done], digits, n))
+        elif column == "wall_h_pooled":
+            row.append(bound + mean_std([seconds / 3600 for seconds in pooled.values()], 2, n))
         elif column == "rung_samples":
             row += [mean_std([h["samples"] / 1e6 for s in done for h in s["schedule"]["history"]
                               if h["resolution"] == rung and h["reached_target"]], 2, n) for rung in _rungs(spec)]
@@ -166,6 +170,15 @@ def _milestone_cells(runs: list[RunResult], level: float, window: int) -> list[s
             bound + mean_std([h.wall_s / 3600 for h in both], 2, 0) + tail]
 
 
+POOLED_LINE = (
+    "Training time at pooled iteration costs (`prpd_core/experiments/pooled_time.py`): each finished run re-timed "
+    "from its own iterations, each at the median simulation time at its Δ over every finished run of the table, "
+    "plus the median rest of an iteration of its own group at that Δ, and its time outside iterations as measured. "
+    "The runs trained in different sessions on a host whose speed drifts, so this removes the host's speed of the "
+    "day and keeps each run's iterations per Δ and each method's own overhead. It is an estimate beside the "
+    "measured time.")
+
+
 def milestone_line(spec: ExperimentSpec) -> str:
     """What the milestone columns mean."""
     window = spec.milestones.window
@@ -179,7 +192,11 @@ def milestone_line(spec: ExperimentSpec) -> str:
 def table(spec: ExperimentSpec, results: list[RunResult]) -> str:
     """The markdown table: one row per run group."""
     header = ["run group", *(h for column in spec.table for h in COLUMN_HEADERS[column](spec))]
-    rows = [[g.label, *_row(spec, [r for r in results if r.job.group == g.name])] for g in spec.groups]
+    pooled = pooled_times({g.name: {r.job.seed: (r.metrics, r.summary["wall_s"]) for r in results
+                                    if r.job.group == g.name and r.finished and r.summary}
+                           for g in spec.groups}) if "wall_h_pooled" in spec.table else {}
+    rows = [[g.label, *_row(spec, [r for r in results if r.job.group == g.name], pooled.get(g.name, {}))]
+            for g in spec.groups]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in rows])
 
@@ -326,6 +343,7 @@ def write_report(spec: ExperimentSpec, runs_root: Path, out_dir: Path, command: 
         "`≥`: some runs stopped at their budget before the final target, so the mean is a lower bound. "
         "Training time is the trainer's own clock (resumed runs add their parts).", "",
         *same_seeds_lines(spec, results),
+        *([POOLED_LINE, ""] if "wall_h_pooled" in spec.table else []),
         *([milestone_line(spec), ""] if spec.milestones else []),
         final_test_line(spec), "",
         *([line, ""] if (line := load_line(results)) else []),

@@ -33,8 +33,8 @@ EVAL_OVERRIDES = ("backend", "rock", "ground")
 """An evaluation's optional keys: what it runs other than the run trained on (``prpd eval``'s options)."""
 EVAL_KEYS = ("resolution", "episodes", "dr", "seed", *EVAL_OVERRIDES)
 REPORT_KEYS = ("table", "figure", "sweep", "ratio", "drop", "milestones")
-COLUMNS = ("runs", "reached", "iterations", "samples", "wall_h", "rung_samples", "throughput", "milestones",
-           "evaluations")
+COLUMNS = ("runs", "reached", "iterations", "samples", "wall_h", "wall_h_pooled", "rung_samples", "throughput",
+           "milestones", "evaluations")
 """Table columns a report may ask for (prpd_core/experiments/report.py)."""
 FIGURES = ("learning_time", "cross_resolution", "drop", "rung_samples", "sweep")
 """Figures a report may draw (prpd_core/experiments/figures.py)."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from prpd_core.experiments.report import FINISHED, MISSING, RunResult, same_seeds_lines
+from prpd_core.experiments.report import FINISHED, MISSING, RunResult, same_seeds_lines, table
 from prpd_core.experiments.spec import load_spec
 from tests.experiments.conftest import TOY_BASE, write_spec
 
@@ -35,3 +35,23 @@ def test_no_second_table_when_the_seeds_agree_or_none_are_shared(specs: Path, tm
     assert same_seeds_lines(spec, results) == []
     spec, results = _results(specs, tmp_path, {"a": {0: 1.0}, "b": {2: 3.0}})
     assert same_seeds_lines(spec, results) == []
+
+
+def test_the_pooled_time_column_removes_the_host_speed_and_keeps_the_method(specs: Path, tmp_path: Path) -> None:
+    """Group B's two iterations ran on a host twice as slow to simulate: at pooled costs both groups take the same
+    time, while B's measured time is longer; runs not finished are left out of the column."""
+    write_spec(specs, "pooled", TOY_BASE.replace("seeds: [0]", "seeds: [0, 1]") +
+               "runs:\n  a: {label: A}\n  b: {label: B}\n"
+               "report: {table: [wall_h, wall_h_pooled], figure: learning_time}\n")
+    spec = load_spec("pooled", specs)
+    sim = {"a": 3600.0, "b": 7200.0}
+    results = []
+    for job in spec.jobs(tmp_path / "runs"):
+        rows = [{"resolution": 70.0, "time_sim_s": sim[job.group], "time_iteration_s": sim[job.group] + 1800.0}] * 2
+        summary = {"wall_s": sum(r["time_iteration_s"] for r in rows), "finished": True}
+        finished = job.seed == 0
+        results.append(RunResult(job, FINISHED if finished else MISSING, summary=summary if finished else None,
+                                 metrics=rows))
+    lines = table(spec, results).splitlines()
+    assert lines[0] == "| run group | training time [h] | training time at pooled iteration costs [h] |"
+    assert lines[2:] == ["| A | 3.00 (n=1) | 4.00 (n=1) |", "| B | 5.00 (n=1) | 4.00 (n=1) |"]

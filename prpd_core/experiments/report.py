@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -101,7 +101,7 @@ COLUMN_HEADERS: dict[str, Callable[[ExperimentSpec], list[str]]] = {
     "iterations": lambda spec: ["iterations"],
     "samples": lambda spec: ["samples [M]"],
     "wall_h": lambda spec: ["training time [h]"],
-    "wall_h_pooled": lambda spec: ["training time at pooled iteration costs [h]"],
+    "wall_h_pooled": lambda spec: [f"{ratio.POOLED_NAME} [h]"],
     "rung_samples": lambda spec: [f"samples at Δ{r:g} [M]" for r in _rungs(spec)],
     "throughput": lambda spec: ["simulation [s/it]", "update [s/it]", "updates per sample",
                                 "wall per 1,000 samples [s]"],
@@ -110,12 +110,14 @@ COLUMN_HEADERS: dict[str, Callable[[ExperimentSpec], list[str]]] = {
     "evaluations": lambda spec: [ev.label for ev in spec.evaluations],
 }
 """Table column (``report.table`` in a spec) -> its header cells."""
-_SUMMARY_COLUMNS = {"iterations": ("iterations", 1, 0), "samples": ("samples", 1e6, 2), "wall_h": ("wall_s", 3600, 2)}
+_SUMMARY_COLUMNS = {"iterations": ("iterations", 1, 0), "samples": ("samples", 1e6, 2), "wall_h": ("wall_s", 3600, 2),
+                    "wall_h_pooled": (ratio.POOLED, 3600, 2)}
+"""Table column -> (its summary key, scale, digits); a run whose summary lacks the key (the pooled time of a run
+without iteration timings) is left out of the column."""
 
 
-def _row(spec: ExperimentSpec, runs: list[RunResult], pooled: dict[int, float]) -> list[str]:
-    """One group's cells for the columns ``spec.table`` names; ``pooled``: seed -> its finished run's training time
-    at pooled iteration costs."""
+def _row(spec: ExperimentSpec, runs: list[RunResult]) -> list[str]:
+    """One group's cells for the columns ``spec.table`` names."""
     done = [r.summary for r in runs if r.finished and r.summary]
     n = len(runs)
     bound = "≥ " if any(not s.get("finished") for s in done) else ""
@@ -127,9 +129,7 @@ def _row(spec: ExperimentSpec, runs: list[RunResult], pooled: dict[int, float]) 
             row.append(f"{sum(bool(s.get('finished')) for s in done)}/{len(done)}")
         elif column in _SUMMARY_COLUMNS:
             key, scale, digits = _SUMMARY_COLUMNS[column]
-            row.append(bound + mean_std([s[key] / scale for s in done], digits, n))
-        elif column == "wall_h_pooled":
-            row.append(bound + mean_std([seconds / 3600 for seconds in pooled.values()], 2, n))
+            row.append(bound + mean_std([s[key] / scale for s in done if key in s], digits, n))
         elif column == "rung_samples":
             row += [mean_std([h["samples"] / 1e6 for s in done for h in s["schedule"]["history"]
                               if h["resolution"] == rung and h["reached_target"]], 2, n) for rung in _rungs(spec)]
@@ -192,11 +192,9 @@ def milestone_line(spec: ExperimentSpec) -> str:
 def table(spec: ExperimentSpec, results: list[RunResult]) -> str:
     """The markdown table: one row per run group."""
     header = ["run group", *(h for column in spec.table for h in COLUMN_HEADERS[column](spec))]
-    pooled = pooled_times({g.name: {r.job.seed: (r.metrics, r.summary["wall_s"]) for r in results
-                                    if r.job.group == g.name and r.finished and r.summary}
-                           for g in spec.groups}) if "wall_h_pooled" in spec.table else {}
-    rows = [[g.label, *_row(spec, [r for r in results if r.job.group == g.name], pooled.get(g.name, {}))]
-            for g in spec.groups]
+    if "wall_h_pooled" in spec.table:
+        results = _with_pooled_results(spec, results)
+    rows = [[g.label, *_row(spec, [r for r in results if r.job.group == g.name])] for g in spec.groups]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in rows])
 
@@ -276,6 +274,16 @@ def _with_pooled(runs: dict[str, dict[int, tuple[dict, list[dict]]]]) -> dict[st
                            for name, seeds in runs.items()})
     return {name: {seed: {**summary, **({ratio.POOLED: pooled[name][seed]} if seed in pooled[name] else {})}
                    for seed, (summary, _) in seeds.items()} for name, seeds in runs.items()}
+
+
+def _with_pooled_results(spec: ExperimentSpec, results: list[RunResult]) -> list[RunResult]:
+    """``results`` with each finished run's summary given its time at pooled iteration costs, pooled over every
+    finished run of ``spec``'s groups."""
+    finished = {g.name: {r.job.seed: (r.summary, r.metrics) for r in results
+                         if r.job.group == g.name and r.finished and r.summary} for g in spec.groups}
+    pooled = _with_pooled(finished)
+    return [replace(r, summary=pooled[r.job.group][r.job.seed]) if r.job.seed in pooled.get(r.job.group, {}) else r
+            for r in results]
 
 
 def ratio_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str]:

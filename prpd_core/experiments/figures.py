@@ -7,7 +7,9 @@
 - ``drop`` (paper table real-rock, issue 19's DR gap): the evaluations side by side, each group's success as a
   bar with its seeds as dots, and the paper's pair (``report.drop.paper``) hatched at the end.
 - ``rung_samples`` (paper fig. alpha / interval / middle_threshold): boxes of the samples at which each rung's
-  target was reached, per group, each run a diamond, and the mean training time to there dashed.
+  target was reached, per group, each run a diamond, and the mean training time to there dashed; a run on a
+  rung whose target it has not reached (still training, or stopped at its budget) is a hollow triangle at its
+  samples so far, a lower bound outside the box.
 - ``sweep`` (paper fig. divide-partition, loss scale): samples and time to the final target against each
   swept config key; a panel holds the groups that keep the other swept keys at the first group's values.
 
@@ -202,7 +204,16 @@ def _reach_points(result: RunResult) -> dict[float, tuple[float, float]]:
             if r["event"] in ("shift", "done")}
 
 
+def _open_rung(result: RunResult) -> tuple[float, float] | None:
+    """(rung, samples in M) where the run stands, or stopped, without having reached that rung's target."""
+    last = result.metrics[-1] if result.metrics else None
+    if last is None or last["event"] in ("shift", "done"):
+        return None
+    return last["resolution"], last["samples"] / 1e6
+
+
 def rung_samples(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable[[str], Any]) -> None:
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     ax = ax_of("main")
@@ -220,6 +231,9 @@ def rung_samples(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable
                 pos.append(i + (k - (len(groups) - 1) / 2) * width)
                 boxes.append([p[0] for p in points])
                 hours.append(float(np.mean([p[1] for p in points])))
+        for rung, samples in filter(None, map(_open_rung, runs)):  # a lower bound, so not in the box
+            x = rungs.index(rung) + (k - (len(groups) - 1) / 2) * width
+            ax.plot([x], [samples], "^", color=colour, mfc="white", mec=colour, mew=1.5, ms=7, zorder=3)
         if boxes:
             ax.boxplot(boxes, positions=pos, widths=width * 0.85, patch_artist=True, manage_ticks=False,
                        boxprops={"facecolor": colour, "alpha": 0.5}, medianprops={"color": "black"})
@@ -233,6 +247,9 @@ def rung_samples(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable
     ax.set_xlabel("rung")
     ax.set_ylabel("samples when the rung's target was reached [M]")
     twin.set_ylabel("training time to there, mean [h] (dashed)")
+    if any(line.get_marker() == "^" for line in ax.lines):
+        handles.append(Line2D([], [], marker="^", ls="", color="grey", mfc="white", mew=1.5,
+                              label="a run short of the rung's target (training, or stopped): samples so far"))
     ax.legend(handles=handles, fontsize=8, loc="upper left")
 
 

@@ -77,3 +77,20 @@ def test_rung_samples_marks_each_run_so_a_lone_run_shows_in_its_colour() -> None
                    for line in ax.lines if line.get_marker() == "D")
     # group a left of each tick (two runs at Δ70, one at Δ30), b right of Δ70; no box line stands in for a run
     assert marks == [("C0", (-0.2, -0.2), (1.0, 1.5)), ("C0", (0.8,), (2.0,)), ("C1", (0.2,), (0.5,))]
+
+
+def test_rung_samples_draws_a_run_short_of_its_rung_as_a_hollow_triangle_outside_the_box() -> None:
+    ladder = SimpleNamespace(schedule=SimpleNamespace(resolutions=lambda: [70.0, 30.0]))
+    groups = [SimpleNamespace(name="a", label="a", configs={0: ladder})]
+    reached = [{"resolution": 70.0, "samples": 1e6, "wall_s": 360.0, "event": "shift"},
+               {"resolution": 30.0, "samples": 2e6, "wall_s": 720.0, "event": "done"}]
+    stopped = [{"resolution": 70.0, "samples": 1.5e6, "wall_s": 360.0, "event": "shift"},
+               {"resolution": 30.0, "samples": 8e6, "wall_s": 7200.0, "event": "stay"}]  # its budget at Δ30
+    results = [SimpleNamespace(job=SimpleNamespace(group="a"), metrics=m) for m in (reached, stopped, [])]
+    ax = Figure().subplots()
+    figures.rung_samples(SimpleNamespace(groups=groups), results, lambda name: ax)
+    open_marks = [(tuple(line.get_xdata()), tuple(line.get_ydata())) for line in ax.lines if line.get_marker() == "^"]
+    assert open_marks == [((1.0,), (8.0,))]  # at Δ30, the stopped run's 8 M samples; the run not started: none
+    box_runs = [tuple(line.get_ydata()) for line in ax.lines if line.get_marker() == "D"]
+    assert box_runs == [(1.0, 1.5), (2.0,)]  # the Δ30 box holds the run that reached it, and only that one
+    assert "short of the rung's target" in ax.get_legend().get_texts()[-1].get_text()

@@ -11,7 +11,8 @@
   rung whose target it has not reached (still training, or stopped at its budget) is a hollow triangle at its
   samples so far, a lower bound outside the box.
 - ``sweep`` (paper fig. divide-partition, loss scale): samples and time to the final target against each
-  swept config key; a panel holds the groups that keep the other swept keys at the first group's values.
+  swept config key, mean ± std and each run a diamond; a panel holds the groups that keep the other swept keys
+  at the first group's values.
 
 Runs still going or interrupted are drawn as far as their metrics go.
 """
@@ -285,12 +286,17 @@ def sweep(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable[[str],
             twin.errorbar(x + 0.08, h, yerr=_bar(h, hs), fmt="s", color="tab:red",
                           mfc="tab:red" if reached else "white", capsize=3)
             ax.annotate(f"n={len(done)}", (x + 0.08, m), xytext=(8, 0), textcoords="offset points", fontsize=7)
+            for d in done:  # each run, so two seeds far apart read as two runs, not as a wide bar
+                face = {} if d.get("finished") else {"mfc": "white"}
+                ax.plot([x - 0.08], [d["samples"] / 1e6], "D", color="tab:blue", mec="black", mew=0.5, ms=4, **face)
+                twin.plot([x + 0.08], [d["wall_s"] / 3600], "D", color="tab:red", mec="black", mew=0.5, ms=4, **face)
         ax.set_xticks(range(len(members)), [f"{_config_value(g, key)}" for g, _ in members])
         ax.set_xlim(-0.5, len(members) - 0.5)
         ax.set_xlabel(key)
         ax.set_ylabel("samples to the final target [M] (blue ●)")
         twin.set_ylabel("training time [h] (red ■)")
-    ax_of(spec.sweep[0]).set_title("open marker: some runs stopped at their budget (a lower bound)", fontsize=8)
+    ax_of(spec.sweep[0]).set_title("mean ± std, each run a diamond; open marker: a run (or some runs) stopped at its "
+                                   "budget (a lower bound)", fontsize=8)
 
 
 def _legend(ax: Any, **kwargs: Any) -> None:

@@ -94,3 +94,26 @@ def test_rung_samples_draws_a_run_short_of_its_rung_as_a_hollow_triangle_outside
     box_runs = [tuple(line.get_ydata()) for line in ax.lines if line.get_marker() == "D"]
     assert box_runs == [(1.0, 1.5), (2.0,)]  # the Δ30 box holds the run that reached it, and only that one
     assert "short of the rung's target" in ax.get_legend().get_texts()[-1].get_text()
+
+
+def test_sweep_marks_each_finished_run_and_leaves_a_stopped_one_hollow() -> None:
+    def group(name: str, c4: float) -> SimpleNamespace:
+        config = SimpleNamespace(to_dict=lambda: {"transfer": {"c4": c4}})
+        return SimpleNamespace(name=name, label=name, configs={0: config})
+
+    def result(name: str, samples: float, hours: float, reached: bool) -> SimpleNamespace:
+        summary = {"samples": samples * 1e6, "wall_s": hours * 3600, "finished": reached}
+        return SimpleNamespace(job=SimpleNamespace(group=name), finished=True, summary=summary)
+
+    groups = [group("base", 1.0), group("low", 0.25)]
+    results = [result("base", 1.0, 0.2, True), result("base", 2.0, 0.3, True),
+               result("low", 8.0, 1.2, False), result("low", 1.5, 0.3, True)]
+    axes: dict[str, object] = {}
+    figure = Figure()
+    figures.sweep(SimpleNamespace(groups=groups, sweep=["transfer.c4"]), results,
+                  lambda name: axes.setdefault(name, figure.subplots()))
+    ax = axes["transfer.c4"]
+    runs = sorted((round(float(line.get_xdata()[0]), 2), float(line.get_ydata()[0]), line.get_markerfacecolor())
+                  for line in ax.lines if line.get_marker() == "D")
+    # c4 0.25 sorts left of 1.0; the run stopped at its budget is hollow, the others filled
+    assert runs == [(-0.08, 1.5, "tab:blue"), (-0.08, 8.0, "white"), (0.92, 1.0, "tab:blue"), (0.92, 2.0, "tab:blue")]

@@ -225,16 +225,17 @@ def rung_samples(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable
     handles = []
     for k, ((group, runs), colour) in enumerate(zip(groups, _colours(), strict=False)):
         reach = [_reach_points(r) for r in runs]
+        offset = (k - (len(groups) - 1) / 2) * width  # the group's place beside each rung's tick
         pos, boxes, hours = [], [], []
         for i, rung in enumerate(rungs):
             points = [p[rung] for p in reach if rung in p]
             if points:
-                pos.append(i + (k - (len(groups) - 1) / 2) * width)
+                pos.append(i + offset)
                 boxes.append([p[0] for p in points])
                 hours.append(float(np.mean([p[1] for p in points])))
         for rung, samples in filter(None, map(_open_rung, runs)):  # a lower bound, so not in the box
-            x = rungs.index(rung) + (k - (len(groups) - 1) / 2) * width
-            ax.plot([x], [samples], "^", color=colour, mfc="white", mec=colour, mew=1.5, ms=7, zorder=3)
+            ax.plot([rungs.index(rung) + offset], [samples], "^", color=colour, mfc="white", mec=colour, mew=1.5,
+                    ms=7, zorder=3)
         if boxes:
             ax.boxplot(boxes, positions=pos, widths=width * 0.85, patch_artist=True, manage_ticks=False,
                        boxprops={"facecolor": colour, "alpha": 0.5}, medianprops={"color": "black"})

@@ -190,10 +190,17 @@ def milestone_line(spec: ExperimentSpec) -> str:
 
 
 def table(spec: ExperimentSpec, results: list[RunResult]) -> str:
-    """The markdown table: one row per run group."""
+    """The markdown table: one row per run group, its pooled times (``wall_h_pooled``) pooled over every finished
+    run of ``results``."""
+    return _markdown_table(spec, _pooled_if_shown(spec, results))
+
+
+def _pooled_if_shown(spec: ExperimentSpec, results: list[RunResult]) -> list[RunResult]:
+    return _with_pooled_results(spec, results) if "wall_h_pooled" in spec.table else results
+
+
+def _markdown_table(spec: ExperimentSpec, results: list[RunResult]) -> str:
     header = ["run group", *(h for column in spec.table for h in COLUMN_HEADERS[column](spec))]
-    if "wall_h_pooled" in spec.table:
-        results = _with_pooled_results(spec, results)
     rows = [[g.label, *_row(spec, [r for r in results if r.job.group == g.name])] for g in spec.groups]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in rows])
@@ -201,7 +208,8 @@ def table(spec: ExperimentSpec, results: list[RunResult]) -> str:
 
 def same_seeds_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str]:
     """The table again over the seeds every group has finished, when the groups' finished seeds differ: a group
-    mean over other seeds than another's mixes the seeds' spread into the comparison."""
+    mean over other seeds than another's mixes the seeds' spread into the comparison. A run's pooled time is the
+    main table's (pooled over every finished run), so that one run reads the same in both."""
     finished = [{r.job.seed for r in results if r.job.group == g.name and r.finished and r.summary}
                 for g in spec.groups]
     common = set.intersection(*finished) if len(finished) > 1 else set()
@@ -209,7 +217,7 @@ def same_seeds_lines(spec: ExperimentSpec, results: list[RunResult]) -> list[str
         return []
     seeds = ("seed " if len(common) == 1 else "seeds ") + ", ".join(str(s) for s in sorted(common))
     return [f"The same over the seeds every group has finished ({seeds}), seed for seed:", "",
-            table(spec, [r for r in results if r.job.seed in common]), ""]
+            _markdown_table(spec, [r for r in _pooled_if_shown(spec, results) if r.job.seed in common]), ""]
 
 
 def missing_lines(results: list[RunResult]) -> list[str]:

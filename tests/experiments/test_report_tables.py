@@ -55,3 +55,25 @@ def test_the_pooled_time_column_removes_the_host_speed_and_keeps_the_method(spec
     lines = table(spec, results).splitlines()
     assert lines[0] == "| run group | training time [h] | training time at pooled iteration costs [h] |"
     assert lines[2:] == ["| A | 3.00 (n=1) | 4.00 (n=1) |", "| B | 5.00 (n=1) | 4.00 (n=1) |"]
+
+
+def test_a_run_reads_the_same_pooled_time_in_the_seed_for_seed_table(specs: Path, tmp_path: Path) -> None:
+    """A's seed 0 simulated at 1,000 s an iteration, every seed-1 run at 3,000 s: pooled over every finished run the
+    Δ70 cost is 2,000 s, and seed 1's runs keep that cost in the table over seed 1 alone (pooled over seed 1's
+    runs alone it would be 3,000 s, and the same run would read 1.67 h there and 1.11 h above)."""
+    write_spec(specs, "pooled", TOY_BASE.replace("seeds: [0]", "seeds: [0, 1]") +
+               "runs:\n  a: {label: A}\n  b: {label: B}\n"
+               "report: {table: [wall_h, wall_h_pooled], figure: learning_time}\n")
+    spec = load_spec("pooled", specs)
+    iterations = {("a", 0): (4, 1000.0), ("a", 1): (2, 3000.0), ("b", 1): (2, 3000.0)}
+    results = []
+    for job in spec.jobs(tmp_path / "runs"):
+        if (job.group, job.seed) not in iterations:
+            results.append(RunResult(job, MISSING))
+            continue
+        count, sim = iterations[job.group, job.seed]
+        rows = [{"resolution": 70.0, "time_sim_s": sim, "time_iteration_s": sim}] * count
+        results.append(RunResult(job, FINISHED, summary={"wall_s": count * sim, "finished": True}, metrics=rows))
+    assert table(spec, results).splitlines()[2:] == ["| A | 1.39 ± 0.39 | 1.67 ± 0.79 |",
+                                                     "| B | 1.67 (n=1) | 1.11 (n=1) |"]
+    assert same_seeds_lines(spec, results)[2].splitlines()[2:] == ["| A | 1.67 | 1.11 |", "| B | 1.67 | 1.11 |"]

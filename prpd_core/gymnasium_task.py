@@ -64,6 +64,10 @@ class GymnasiumVecEnv:
         self._half = np.where(bounded, (high - low) / 2, 1.0)
         self._dtype = act_space.dtype
 
+    def reseed(self, seed: int) -> None:
+        """Seed the next ``reset`` (Gymnasium's ``reset(seed=...)``) with ``seed``."""
+        self.seed = seed
+
     def reset(self) -> torch.Tensor:
         obs, _ = self.vec.reset(seed=self.seed)
         return torch.as_tensor(obs, dtype=torch.float32)

@@ -5,10 +5,11 @@
 ``summary.json``, ``policy.npz`` (the evaluations are tied to it by hash), ``train.log`` (what it printed, each
 evaluation's command included), the evaluations' JSON and the metrics, gzipped, and, for a run that stopped at
 its budget short of its target, its checkpoint too (a spec that raises the budget resumes it from there instead
-of training it again from iteration 0; about 1.3 MB for PPO, no replay buffer). An interrupted run
-(``--partial``) goes to ``GROUP-seedN-partial/`` with its checkpoint and log, so that another machine can
-resume it. ``restore`` unpacks these into an empty (or older) run folder, after which ``report`` rebuilds the
-report and ``run`` resumes a partial run. Runs of a ``from:`` group belong to the other spec.
+of training it again from iteration 0; about 1.3 MB for PPO, no replay buffer). A run's first-shift checkpoint
+(``shift1.pt``, as large) goes with it, finished or not, so that a ``fork:`` group on another machine starts
+there too. An interrupted run (``--partial``) goes to ``GROUP-seedN-partial/`` with its checkpoint and log, so
+that another machine can resume it. ``restore`` unpacks these into an empty (or older) run folder, after which
+``report`` rebuilds the report and ``run`` resumes a partial run. Runs of a ``from:`` group belong to the other spec.
 ``PeriodicArchive`` does the same for the driver (``run --archive-every``) while its runs go on.
 """
 
@@ -22,6 +23,7 @@ from pathlib import Path
 
 from prpd_core.experiments import rundir
 from prpd_core.experiments.spec import ExperimentSpec, RunJob
+from prpd_core.rl.fork import shift_checkpoint
 from prpd_core.rl.runner import CHECKPOINT, POLICY
 
 KEPT = ("config.yaml", rundir.RUN_INFO, rundir.SUMMARY, POLICY, rundir.LOG)
@@ -94,6 +96,7 @@ def _archive_run(job: RunJob, data_root: Path, partial: bool) -> Archived | None
                                                                        CHECKPOINT, rundir.LOG], "partial"
     else:
         return None
+    files.append(shift_checkpoint(job.run_dir, 1).name)  # where the run has one: a fork starts there
     dest.mkdir(parents=True, exist_ok=True)
     for name in files:
         if (job.run_dir / name).is_file():

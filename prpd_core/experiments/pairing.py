@@ -5,7 +5,9 @@ the same seed in the first group that has one (its metrics), with the ratio of t
 The trainer is deterministic given seed, config, code and CPU model, so an ablated run and its baseline at one
 seed are the same run until their configs part (α = 0 and the baseline: through the first rung), and then a
 paired comparison. At other code, or on another CPU model (floating point in the update differs between
-models), they part at once and are independent draws, compared only by their means.
+models), they part at once and are independent draws, compared only by their means. A run forked from another
+(``fork:``, prpd_core/rl/fork.py) holds that run's rows up to the fork: its starts include the source's, and
+those rows agree by copy, not by a second computation, so no time ratio is given for them.
 """
 
 from __future__ import annotations
@@ -19,10 +21,17 @@ AGREE_KEYS = ("surrogate", "reward_per_step")
 """The metrics two iterations must share exactly to count as the same iteration."""
 
 
+def fork_record(run_dir: Path) -> dict | None:
+    """What a forked run's first start recorded of its source (``run_info.json``), or None."""
+    first = (rundir.run_starts(run_dir) or [{}])[0]
+    return first.get("fork")
+
+
 def starts(run_dir: Path) -> list[str]:
-    """Each start of the run (a resumed run has several), oldest first, as "COMMIT (CPU)"."""
+    """Each start of the run (a resumed run has several, a forked one its source's first), oldest first, as
+    "COMMIT (CPU)"."""
     shown = []
-    for s in rundir.run_starts(run_dir):
+    for s in [*(fork_record(run_dir) or {}).get("source_starts", []), *rundir.run_starts(run_dir)]:
         v = s.get("versions", {})
         cpu = f"{v['cpu_model']}, {v.get('cpu_capability', '?')}" if v.get("cpu_model") else "CPU not recorded"
         shown.append(f"{str(v.get('git_commit') or 'unknown')[:12]} ({cpu})")
@@ -48,8 +57,10 @@ def shared_time_ratio(first: list[dict], second: list[dict], n: int) -> float | 
     return sum(times[1]) / sum(times[0])
 
 
-def _agreement(ref: list[dict], other: list[dict]) -> str:
+def _agreement(ref: list[dict], other: list[dict], fork: dict | None) -> str:
     n = agreeing_iterations(ref, other)
+    if fork is not None:
+        return f"{n} (forked at iteration {fork['iteration']}: those rows are its source's)"
     ratio = shared_time_ratio(ref, other, n)
     return f"{n}" + (f" (in {ratio:.2f}x the time)" if ratio is not None else "")
 
@@ -74,7 +85,8 @@ def pairing_lines(spec: ExperimentSpec, results: list) -> list[str]:
         if len(runs) < 2:
             continue
         ref = runs[0]
-        counts = ", ".join(f"{labels[r.job.group]} for {_agreement(ref.metrics, r.metrics)}" for r in runs[1:])
+        counts = ", ".join(f"{labels[r.job.group]} for {_agreement(ref.metrics, r.metrics, fork_record(r.job.run_dir))}"
+                           for r in runs[1:])
         seeds.append(f"seed {seed}, with {labels[ref.job.group]}: {counts}")
     if seeds:
         text += (" Iterations each run agrees to the last digit (update surrogate and reward) with the run of its "

@@ -19,6 +19,8 @@ from prpd_core.errors import PrpdError
 from prpd_core.experiments.drop import DropSpec
 from prpd_core.experiments.milestones import DEFAULT_WINDOW, MilestoneSpec
 from prpd_core.rl.config import DR_PROFILES, RunConfig, config_from_dict, is_dr_profile, merge_config, read_config_data
+from prpd_core.rl.fork import ALLOWED, refused_keys
+from prpd_core.rl.runner import differing_keys, without_budget
 from prpd_core.rl.tasks import resolve_task
 from prpd_core.values import is_count, is_number
 
@@ -28,7 +30,7 @@ RUNS_DIR = REPO / "runs" / "experiments"
 REPORT_DIR = REPO / "docs" / "experiments"
 
 SPEC_KEYS = ("description", "paper", "base", "seeds", "overlay", "runs", "evaluations", "report")
-GROUP_KEYS = ("label", "seeds", "overlay", "from")
+GROUP_KEYS = ("label", "seeds", "overlay", "from", "fork")
 EVAL_OVERRIDES = ("backend", "rock", "ground")
 """An evaluation's optional keys: what it runs other than the run trained on (``prpd eval``'s options)."""
 EVAL_KEYS = ("resolution", "episodes", "dr", "seed", *EVAL_OVERRIDES)
@@ -95,6 +97,8 @@ class RunJob:
     config: RunConfig
     run_dir: Path
     evaluations: tuple[Evaluation, ...]
+    fork_dir: Path | None = None
+    """The run (same seed, another group) whose first shift this run starts from, where it has one."""
 
     @property
     def name(self) -> str:
@@ -114,6 +118,8 @@ class RunGroup:
     label: str
     configs: dict[int, RunConfig]
     folder: Path
+    fork: RunGroup | None = None
+    """The group whose runs at the same seeds this group's runs fork from at their first shift (``fork``)."""
 
 
 @dataclass
@@ -146,8 +152,9 @@ class ExperimentSpec:
             for g in self.groups:
                 if i < len(seeds[g.name]):
                     seed = seeds[g.name][i]
+                    fork_dir = runs_root / g.fork.folder / f"seed{seed}" if g.fork else None
                     jobs.append(RunJob(g.name, seed, g.configs[seed], runs_root / g.folder / f"seed{seed}",
-                                       tuple(self.evaluations)))
+                                       tuple(self.evaluations), fork_dir))
         return jobs
 
 
@@ -259,8 +266,8 @@ class _Parser:
         label = self.text(f"{where}.label", entry["label"]) if "label" in entry else None
         own_seeds = self.seeds(f"{where}.seeds", entry["seeds"]) if "seeds" in entry else None
         if "from" in entry:
-            if "overlay" in entry:
-                raise self.fail(f"{where}: 'from' takes no overlay (its runs are the other spec's)")
+            if "overlay" in entry or "fork" in entry:
+                raise self.fail(f"{where}: 'from' takes no overlay or fork (its runs are the other spec's)")
             return self.borrowed(gname, self.text(f"{where}.from", entry["from"]), label, own_seeds)
         if base is None:
             raise self.fail(f"{where} needs the spec's 'base' config")
@@ -279,24 +286,46 @@ class _Parser:
                 configs[seed] = config_from_dict({**merged, "seed": seed})
             except PrpdError as exc:
                 raise self.fail(f"{where}.overlay: {exc}") from None
-        return RunGroup(gname, label or gname, configs, Path(self.name) / gname)
+        fork = self.fork(where, self.text(f"{where}.fork", entry["fork"]), configs) if "fork" in entry else None
+        return RunGroup(gname, label or gname, configs, Path(self.name) / gname, fork)
+
+    def fork(self, where: str, source: str, configs: dict[int, RunConfig]) -> RunGroup:
+        """Another spec's group ``source`` (SPEC/GROUP) that ``configs`` fork from: it has their seeds, and its
+        configs differ from them only where a fork may (``prpd_core/rl/fork.py``)."""
+        found = self.other_group(f"{where}.fork", source)
+        for seed, cfg in configs.items():
+            if seed not in found.configs:
+                raise self.fail(f"{where}.fork: seed {seed} is not one of {source}'s seeds {list(found.configs)}")
+            if cfg.policy.algo != "ppo":
+                raise self.fail(f"{where}.fork: only PPO runs fork (an off-policy run keeps its replay beside its "
+                                "last checkpoint only)")
+            differing = differing_keys(without_budget(found.configs[seed].to_dict()), without_budget(cfg.to_dict()))
+            if refused_keys(differing):
+                raise self.fail(f"{where}.fork: its config differs from {source}'s in "
+                                f"{', '.join(refused_keys(differing))}; {ALLOWED}")
+        return found
+
+    def other_group(self, where: str, source: str) -> RunGroup:
+        """The run group ``source`` (SPEC/GROUP) of another spec; ``where`` names the key that gave it."""
+        spec_name, _, gname = source.partition("/")
+        if not gname:
+            raise self.fail(f"{where} must be SPEC/GROUP, got {source!r}")
+        if spec_name in self.chain:
+            raise self.fail(f"{where}: {source} leads back to {spec_name} (a cycle)")
+        try:
+            other = load_spec(spec_name, self.folder, self.chain)
+        except PrpdError as exc:
+            raise self.fail(f"{where}: {exc}") from None
+        found = next((g for g in other.groups if g.name == gname), None)
+        if found is None:
+            raise self.fail(f"{where}: {spec_name} has no run group '{gname}' "
+                            f"(known: {', '.join(g.name for g in other.groups)})")
+        return found
 
     def borrowed(self, name: str, source: str, label: str | None, seeds: list[int] | None) -> RunGroup:
         """Another spec's group under the name ``name``: the same run folders, optionally at fewer seeds."""
         where = f"runs.{name}"
-        spec_name, _, gname = source.partition("/")
-        if not gname:
-            raise self.fail(f"{where}.from must be SPEC/GROUP, got {source!r}")
-        if spec_name in self.chain:
-            raise self.fail(f"{where}.from: {source} leads back to {spec_name} (a cycle)")
-        try:
-            other = load_spec(spec_name, self.folder, self.chain)
-        except PrpdError as exc:
-            raise self.fail(f"{where}.from: {exc}") from None
-        found = next((g for g in other.groups if g.name == gname), None)
-        if found is None:
-            raise self.fail(f"{where}.from: {spec_name} has no run group '{gname}' "
-                            f"(known: {', '.join(g.name for g in other.groups)})")
+        found = self.other_group(f"{where}.from", source)
         extra = sorted(set(seeds or []) - set(found.configs))
         if extra:
             raise self.fail(f"{where}.seeds: seed {extra[0]} is not one of {source}'s seeds {list(found.configs)}")

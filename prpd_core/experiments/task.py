@@ -26,6 +26,7 @@ from prpd_core import source_identity
 from prpd_core.errors import PrpdError
 from prpd_core.experiments import rundir
 from prpd_core.experiments.spec import Evaluation, RunJob
+from prpd_core.rl.fork import shift_checkpoint
 
 
 @dataclass
@@ -88,6 +89,20 @@ def _evaluate(job: RunJob, ev: Evaluation) -> None:
     partial.replace(final)
 
 
+def _fork_point(job: RunJob) -> Path | None:
+    """The first-shift checkpoint of the run ``job`` forks from (``fork`` in its spec), or None, and why, to
+    train from iteration 0: the same run on the same code and CPU, at the cost of the shared iterations."""
+    if job.fork_dir is None:
+        return None
+    path = shift_checkpoint(job.fork_dir, 1)
+    if path.is_file():
+        print(f"=== {job.name}: forks from {path}", flush=True)
+        return path
+    print(f"=== {job.name}: trains from iteration 0: no {path} to fork from (its run has not shifted yet, or "
+          "predates shift checkpoints)", flush=True)
+    return None
+
+
 def _train_and_evaluate(job: RunJob) -> str:
     from prpd_core.rl.runner import Runner
 
@@ -98,7 +113,9 @@ def _train_and_evaluate(job: RunJob) -> str:
     if found.state in (rundir.NEW, rundir.RESUME):
         print(f"=== {job.name}: {'resume' if found.state == rundir.RESUME else 'start'} on "
               f"{socket.gethostname()} (pid {os.getpid()})", flush=True)
-        result = Runner(job.config, job.run_dir, resume=found.state == rundir.RESUME, progress=True).train()
+        fork = _fork_point(job) if found.state == rundir.NEW else None
+        result = Runner(job.config, job.run_dir, resume=found.state == rundir.RESUME, progress=True,
+                        fork=fork).train()
         detail = (f"{result.stop_reason}: {result.iterations} iterations, {result.samples:,} samples, "
                   f"{result.wall_s:,.0f} s of training")
         print(f"=== {job.name}: {detail}", flush=True)

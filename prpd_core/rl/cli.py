@@ -21,6 +21,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--resume", action="store_true",
                        help="continue from OUT/checkpoint.pt; the config may differ only in the budget "
                             "(schedule.max_iterations, schedule.max_wall_s)")
+    train.add_argument("--fork", default=None, metavar="SHIFT_CHECKPOINT",
+                       help="start from another run's shiftN.pt (written at its N-th resolution shift), taking its "
+                       "iterations up to there as this run's; the config may differ only in transfer.alpha, "
+                       "alpha0, c3 and kl_samples (and the budget), which act after a shift, so the run is the "
+                       "one it would have been from scratch (prpd_core/rl/fork.py)")
     train.add_argument("--seed", type=int, default=None, help="override the config's seed")
     train.add_argument("--workers", type=int, default=None,
                        help="simulator processes the envs are sharded over, for a task that shards (overrides "
@@ -104,9 +109,14 @@ def cmd_train(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if not args.resume and (out / CHECKPOINT).exists():
         raise PrpdError(f"{out} already holds a run (checkpoint.pt); use --resume or another --out")
+    if args.fork is not None and args.resume:
+        raise PrpdError("--fork starts a run, --resume continues one: give one of them")
+    if args.fork is not None and not Path(args.fork).is_file():
+        raise PrpdError(f"--fork: no checkpoint {args.fork}")
     try:
         with sigterm_as_interrupt():  # `kill` stops a background run (which ignores SIGINT) cleanly too
-            result = Runner(cfg, out, resume=args.resume, progress=False if args.no_progress else None).train()
+            result = Runner(cfg, out, resume=args.resume, progress=False if args.no_progress else None,
+                            fork=args.fork).train()
     except KeyboardInterrupt:
         if (out / CHECKPOINT).exists():  # the iteration in flight is dropped; the last checkpoint is whole
             path = export_checkpoint(out, out / POLICY)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 import yaml
 
@@ -33,9 +34,10 @@ from prpd_core.rl.checkpoint import load_checkpoint, save_checkpoint
 from prpd_core.rl.config import RunConfig, config_from_dict
 from prpd_core.rl.envs import EnvFactory, VecEnv, make_env_factory, make_mix_env
 from prpd_core.rl.evaluate import run_episodes
+from prpd_core.rl.fork import check_fork, shift_checkpoint, shift_checkpoints
 from prpd_core.rl.history import widen_history, with_history
 from prpd_core.rl.learner import Learner
-from prpd_core.rl.metrics import MetricsLog
+from prpd_core.rl.metrics import MetricsLog, read_metrics
 from prpd_core.rl.networks import ActorCritic, Hidden, QNetwork
 from prpd_core.rl.offpolicy import OffPolicyLearner, SquashedGaussianActor, build_actor, build_learner
 from prpd_core.rl.policy_file import save_policy
@@ -53,6 +55,17 @@ BUDGET_KEYS = ("max_iterations", "max_wall_s")
 """``schedule`` keys a resumed run may change: they bound the run, they do not change what it learns."""
 NETWORK_KEYS = ("arch", "hidden", "lstm_size", "activation")
 """``policy`` keys a warm start's source run must share with this one (the networks' shapes)."""
+
+
+EVALUATION_PURPOSES = ("evaluation", "final_test", "probe")
+"""The trainer's deterministic evaluations: periodic, the final test's confirmation, auto_interval's probes."""
+
+
+def evaluation_seed(seed: int, iteration: int, purpose: str) -> int:
+    """The scene seed of a deterministic evaluation of run ``seed`` at ``iteration`` (NumPy ``SeedSequence``):
+    the same evaluation draws the same episodes in every run that reaches it, however often it was resumed."""
+    entropy = [seed, iteration, EVALUATION_PURPOSES.index(purpose)]
+    return int(np.random.SeedSequence(entropy).generate_state(1)[0])
 
 
 def without_budget(config: dict) -> dict:
@@ -146,7 +159,7 @@ class Runner:
     """Trains one configured run into ``out_dir``; ``resume=True`` continues from its checkpoint."""
 
     def __init__(self, cfg: RunConfig, out_dir: str | Path, make_env: EnvFactory | None = None,
-                 resume: bool = False, progress: bool | None = None) -> None:
+                 resume: bool = False, progress: bool | None = None, fork: str | Path | None = None) -> None:
         self.cfg, self.out_dir = cfg, Path(out_dir)
         self.make_env = make_env or make_env_factory(cfg.env)
         self.progress = cfg.log.progress if progress is None else progress
@@ -183,7 +196,7 @@ class Runner:
             self.learner = Learner(self.ac, self.q_net, cfg.ppo, cfg.transfer, seed=cfg.seed)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         start_record: dict[str, Any] = {}  # what this start changed, for run_info.json
-        resume_iteration = None
+        resume_iteration, prefix = None, []
         if resume:
             resume_iteration, budget_change = self._resume()
             if budget_change:
@@ -191,15 +204,20 @@ class Runner:
             replay = self._resume_replay()
             if replay is not None:
                 start_record["replay"] = replay
+        elif fork is not None:
+            resume_iteration, start_record["fork"] = self._fork(Path(fork))
+            prefix = self._fork_prefix(Path(fork), resume_iteration)  # the source's iterations: this run's too
         elif cfg.warm_start.checkpoint:
             start_record["warm_start"] = self._load_warm_start(Path(cfg.warm_start.checkpoint), cfg.warm_start.std)
         if resume_iteration is None:
             self.env, self.env_resolution = probe, self.scheduler.resolution
         else:
             self._close(probe)
-        start_record.update(self._retire_previous_end(fresh=resume_iteration is None))
-        self._write_run_info(resumed=resume_iteration is not None, start_record=start_record)
-        self.metrics = MetricsLog(self.out_dir, cfg.log.tensorboard, resume_iteration)
+        start_record.update(self._retire_previous_end(fresh=not resume))
+        self._write_run_info(resumed=resume, start_record=start_record)
+        self.metrics = MetricsLog(self.out_dir, cfg.log.tensorboard, resume_iteration if resume else None)
+        for row in prefix:
+            self.metrics.write(row)
 
     # -- environments ---------------------------------------------------------------------------
     def _build_env(self, resolution: float, seed: int) -> VecEnv:
@@ -229,9 +247,10 @@ class Runner:
     # -- files ----------------------------------------------------------------------------------
     def _retire_previous_end(self, fresh: bool) -> dict[str, Any]:
         """Remove the ``summary.json`` of an earlier end of the run in ``out_dir`` (a resume with a raised budget,
-        or a fresh start in an old run's folder), and on a fresh start the old run's ``policy.npz``: while this
-        start trains, the folder holds no result that is not its own (an experiment driver reads a summary as
-        "finished"). What they said goes into this start's ``run_info.json`` record."""
+        or a fresh start in an old run's folder), and on a fresh start the old run's ``policy.npz`` and shift
+        checkpoints: while this start trains, the folder holds no result that is not its own (an experiment driver
+        reads a summary as "finished", and forks from a shift checkpoint). What they said goes into this start's
+        ``run_info.json`` record."""
         record: dict[str, Any] = {}
         summary = self.out_dir / "summary.json"
         if summary.is_file():
@@ -246,6 +265,9 @@ class Runner:
         if fresh and policy.is_file():
             record["previous_policy_sha256"] = hashlib.sha256(policy.read_bytes()).hexdigest()
             policy.unlink()
+        if fresh:  # an old run's shift checkpoints would be forked from as this run's
+            for old in shift_checkpoints(self.out_dir):
+                old.unlink()
         return record
 
     def _write_run_info(self, resumed: bool, start_record: dict[str, Any]) -> None:
@@ -266,7 +288,9 @@ class Runner:
             "last_eval": self.last_eval, "layout": self.layout,
         }
 
-    def save_checkpoint(self) -> None:
+    def save_checkpoint(self, shift: bool = False) -> None:
+        """Write ``checkpoint.pt`` (and an off-policy learner's replay); at a ``shift`` of a PPO run also keep a
+        copy as ``shiftN.pt``, the point a variant may fork from (``prpd_core/rl/fork.py``)."""
         tensors: dict[str, Any] = {
             "actor_critic": self.ac.state_dict(), **self.learner.state_tensors(),
             "torch_rng": torch.get_rng_state(),
@@ -278,6 +302,9 @@ class Runner:
         if replay is not None:  # first: a checkpoint never points at a replay that is not there yet
             save_checkpoint(self.out_dir / REPLAY, {"replay": replay}, {"iteration": self.iteration})
         save_checkpoint(self.out_dir / CHECKPOINT, tensors, self._checkpoint_meta())
+        if shift and not self.offpolicy:
+            save_checkpoint(shift_checkpoint(self.out_dir, self.scheduler.stage), tensors,
+                            {**self._checkpoint_meta(), "shift": True})
 
     def _machine_share(self) -> dict[str, float]:
         """What else the machine did during this iteration, beside its wall time: the 1-minute load average
@@ -323,14 +350,46 @@ class Runner:
     def _resume(self) -> tuple[int, dict[str, list]]:
         """Restore the run in ``out_dir``; returns its iteration and the budget keys that changed."""
         payload, meta = load_checkpoint(self.out_dir / CHECKPOINT)
-        # Through the config loader, so sections added since the checkpoint was written take their defaults.
-        saved, current = config_from_dict(meta.get("config") or {}).to_dict(), self.cfg.to_dict()
-        differing = differing_keys(without_budget(saved), without_budget(current))
+        saved, current, differing = self._differing(meta)
         if differing:
             raise PrpdError(f"--resume: the config differs from the one {self.out_dir / CHECKPOINT} used in "
                             f"{', '.join(differing)}; only schedule.{' and schedule.'.join(BUDGET_KEYS)} may change")
         budget_change = {k: [saved["schedule"].get(k), current["schedule"][k]] for k in BUDGET_KEYS
                          if saved["schedule"].get(k) != current["schedule"][k]}
+        self._restore(self.out_dir / CHECKPOINT, payload, meta)
+        return self.iteration, budget_change
+
+    def _fork(self, path: Path) -> tuple[int, dict[str, Any]]:
+        """Restore another run's shift checkpoint into this run (``prpd_core/rl/fork.py``); returns its iteration
+        and the provenance for run_info.json."""
+        payload, meta = load_checkpoint(path)
+        _, _, differing = self._differing(meta)
+        check_fork(path, meta, differing)
+        self._restore(path, payload, meta)
+        info = path.parent / "run_info.json"
+        starts = json.loads(info.read_text()).get("starts", []) if info.is_file() else []
+        return self.iteration, {
+            "checkpoint": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+            "iteration": self.iteration, "stage": self.scheduler.stage, "differing": differing,
+            "source_starts": [s for s in starts if s.get("iteration", 0) < self.iteration]}
+
+    @staticmethod
+    def _fork_prefix(path: Path, iteration: int) -> list[dict]:
+        """The metrics rows of the forked run's iterations before ``iteration``, from beside its checkpoint."""
+        rows = read_metrics(path.parent / "metrics.jsonl")[:iteration]
+        if [r.get("iteration") for r in rows] != list(range(iteration)):
+            raise PrpdError(f"--fork: {path.parent / 'metrics.jsonl'} lacks iterations before {iteration}, the "
+                            "checkpoint's: the fork needs the source's metrics to account its time")
+        return rows
+
+    def _differing(self, meta: dict) -> tuple[dict, dict, list[str]]:
+        """(the checkpoint's config, this run's, the keys but the budget's in which they differ)."""
+        # Through the config loader, so sections added since the checkpoint was written take their defaults.
+        saved, current = config_from_dict(meta.get("config") or {}).to_dict(), self.cfg.to_dict()
+        return saved, current, differing_keys(without_budget(saved), without_budget(current))
+
+    def _restore(self, path: Path, payload: dict, meta: dict) -> None:
+        """Load a checkpoint's networks, optimiser, random streams, scheduler and counters."""
         try:
             self.ac.load_state_dict(payload["actor_critic"])
             self.learner.load_state_tensors(payload)
@@ -340,13 +399,11 @@ class Runner:
             torch.set_rng_state(payload["torch_rng"])
             self.learner.generator.set_state(payload["learner_rng"])
         except (KeyError, RuntimeError, ValueError) as exc:
-            raise PrpdError(f"checkpoint {self.out_dir / CHECKPOINT} does not match this config: "
-                            f"{str(exc).splitlines()[0]}") from exc
+            raise PrpdError(f"checkpoint {path} does not match this config: {str(exc).splitlines()[0]}") from exc
         self.scheduler = ResolutionScheduler.from_state_dict(meta["scheduler"])
         self.iteration, self.samples, self.elapsed = meta["iteration"], meta["samples"], meta["elapsed_s"]
         self.learner.learning_rate = meta["learning_rate"]
         self.last_eval = meta.get("last_eval")
-        return self.iteration, budget_change
 
     def _resume_replay(self) -> str | None:
         """An off-policy learner's replay from ``replay.pt`` when it belongs to the checkpoint's iteration;
@@ -421,25 +478,40 @@ class Runner:
 
     def _evaluate_finest(self) -> float:
         """The periodic evaluation: ``log.eval_episodes`` deterministic episodes at ``eval_resolution``."""
-        return self._deterministic_success(self.eval_resolution, self.cfg.log.eval_episodes)
+        return self._deterministic_success(self.eval_resolution, self.cfg.log.eval_episodes, "evaluation")
 
     def _confirm_final(self) -> float:
         """The final test's confirming evaluation at the finest Δ (``schedule.final_test: evaluation``)."""
         t0 = time.perf_counter()
-        success = self._deterministic_success(self.finest, self.cfg.schedule.final_test_episodes)
+        success = self._deterministic_success(self.finest, self.cfg.schedule.final_test_episodes, "final_test")
         self.schedule_record = {"final_test_success": success, "time_final_test_s": time.perf_counter() - t0}
         return success
 
     def _probe(self, resolution: float) -> float:
         """The current policy's success at a finer rung (``schedule.auto_interval``)."""
-        return self._deterministic_success(resolution, self.cfg.schedule.probe_episodes)
+        return self._deterministic_success(resolution, self.cfg.schedule.probe_episodes, "probe")
 
-    def _deterministic_success(self, resolution: float, episodes: int) -> float:
-        n_envs = self.cfg.log.eval_num_envs or min(episodes, self.cfg.env.num_envs)
+    def _eval_env(self, resolution: float, n_envs: int, seed: int) -> VecEnv:
+        """The deterministic-evaluation env at (``resolution``, ``n_envs``), its episodes drawn from ``seed``:
+        built once and reseeded (``reseed``), or, for a task's env without ``reseed``, built anew each time."""
         key = (float(resolution), n_envs)
-        if key not in self.eval_envs:
-            self.eval_envs[key] = with_history(self.make_env(resolution, n_envs, self.cfg.seed + 999_983),
-                                               self.cfg.policy.obs_history)
+        env = self.eval_envs.get(key)
+        if env is not None and not hasattr(env, "reseed"):
+            self._close(self.eval_envs.pop(key))
+            env = None
+        if env is None:
+            env = self.eval_envs[key] = with_history(self.make_env(resolution, n_envs, seed),
+                                                     self.cfg.policy.obs_history)
+        if hasattr(env, "reseed"):
+            env.reseed(seed)
+        return env
+
+    def _deterministic_success(self, resolution: float, episodes: int, purpose: str) -> float:
+        """Success over ``episodes`` deterministic episodes at ``resolution``. The episodes depend only on the
+        seed, the iteration and ``purpose`` (``evaluation_seed``), so a resumed or forked run draws what the
+        uninterrupted run would."""
+        n_envs = self.cfg.log.eval_num_envs or min(episodes, self.cfg.env.num_envs)
+        env = self._eval_env(resolution, n_envs, evaluation_seed(self.cfg.seed, self.iteration, purpose))
         state: dict[str, Hidden] = {"h": None}
 
         def reset() -> None:
@@ -450,7 +522,7 @@ class Runner:
             feat, state["h"] = self.ac.features(obs, state["h"])
             return self.ac.mean_action(feat)
 
-        successes, n = run_episodes(self.eval_envs[key], policy, episodes, reset)
+        successes, n = run_episodes(env, policy, episodes, reset)
         return successes / max(n, 1)
 
     def _iterate(self, storage: RolloutStorage) -> tuple[dict[str, Any], str]:
@@ -522,7 +594,7 @@ class Runner:
                 elif sched.max_wall_s and self.elapsed >= sched.max_wall_s:
                     stop_reason = "max_wall_s"
                 if stop_reason or event == "shift" or self.iteration % log.checkpoint_interval == 0:
-                    self.save_checkpoint()
+                    self.save_checkpoint(shift=event == "shift")
                 bar(record)
         policy_path = self.write_policy()
         self.metrics.close()

@@ -220,6 +220,10 @@ class ExcavationVecEnv:
             self._obs = self._observation(truth)
         return self._obs, rewards, dones, extras
 
+    def reseed(self, seed: int) -> None:
+        """Restart the random stream of the next ``reset`` and of what follows it (scenes, DR, pushes) at ``seed``."""
+        self.rng = np.random.default_rng(seed)
+
     def close(self) -> None:
         """Release the backend (worker processes, if any)."""
         self.backend.close()

@@ -103,6 +103,9 @@ def _worker_main(config: EnvConfig, rows: slice, raw: dict[str, Any], conn: Conn
             elif command == "reset":
                 buf["obs"][:] = env.reset().numpy()
                 reply = None
+            elif isinstance(command, tuple) and command[0] == "reseed":
+                env.reseed(command[1])
+                reply = None
             elif command == "ground_truth":
                 reply = env.ground_truth()
             elif command == "describe":
@@ -169,6 +172,10 @@ class ShardedVecEnv:
         """The current observation (N, 8)."""
         return self._obs
 
+    def reseed(self, seed: int) -> None:
+        """Restart every worker's random stream as a new env of ``seed`` would seed it (``worker_seeds``)."""
+        self._send_each([("reseed", s) for s in worker_seeds(seed, self.workers)], "reseed")
+
     def step(self, actions: torch.Tensor | np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, dict]:
         """Apply (N, 4) actions in every worker at once; returns ``(obs, rewards, dones, extras)``."""
         self._buf["actions"][:] = checked_actions(actions, self.num_envs)
@@ -225,14 +232,18 @@ class ShardedVecEnv:
 
     # ------------------------------------------------------------------ plumbing
     def _broadcast(self, command: str) -> list[Any]:
+        return self._send_each([command] * len(self._conns), command)
+
+    def _send_each(self, commands: list[Any], name: str) -> list[Any]:
+        """Send worker k ``commands[k]``; their replies, in worker order."""
         if self._closed:
             raise PrpdError("the sharded environment is closed")
-        for k, conn in enumerate(self._conns):
+        for k, (conn, command) in enumerate(zip(self._conns, commands, strict=True)):
             try:
                 conn.send(command)
             except (BrokenPipeError, OSError):
-                self._fail(k, command)
-        return self._gather(command)
+                self._fail(k, name)
+        return self._gather(name)
 
     def _gather(self, command: str) -> list[Any]:
         """Each worker's reply to ``command``, in worker order; a dead or failing worker stops the env."""

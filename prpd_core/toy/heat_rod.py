@@ -131,6 +131,10 @@ class HeatRodVecEnv:
             dim=1,
         )
 
+    def reseed(self, seed: int) -> None:
+        """Restart the random stream of the next ``reset`` and of what follows it at ``seed``."""
+        self._gen.manual_seed(seed)
+
     def reset(self) -> torch.Tensor:
         """Start new episodes in every environment; returns observations (N, 4)."""
         self._new_episode()

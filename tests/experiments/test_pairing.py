@@ -69,3 +69,16 @@ def test_the_shared_iterations_time_ratio_measures_the_hosts_speed(specs: Path, 
     assert shared_time_ratio(base, slower, 0) is None and shared_time_ratio(_rows(1), _rows(1), 1) is None
     spec, results = _results(specs, tmp_path, {("a", 0): ([EPYC], base), ("b", 0): ([EPYC], slower)})
     assert pairing_lines(spec, results)[0].endswith("seed 0, with A: B for 2 (in 1.38x the time).")
+
+
+def test_a_forked_run_names_its_sources_starts_and_gives_no_time_ratio_for_its_copied_rows(
+        specs: Path, tmp_path: Path) -> None:
+    base = [{**r, "time_iteration_s": 2.0} for r in _rows(1, 2, 3)]
+    spec, results = _results(specs, tmp_path, {("a", 0): ([OLDER], base), ("b", 0): ([EPYC], base[:2] + _rows(8))})
+    info = results[1].job.run_dir / "run_info.json"
+    started = json.loads(info.read_text())
+    started["starts"][0]["fork"] = {"iteration": 2, "source_starts": [{"iteration": 0, "versions": OLDER}]}
+    info.write_text(json.dumps(started))
+    text = pairing_lines(spec, results)[0]
+    assert f"B: {'b' * 12} (CPU not recorded), {'a' * 12} (AMD EPYC, AVX512)." in text  # the prefix's start first
+    assert text.endswith("seed 0, with A: B for 2 (forked at iteration 2: those rows are its source's).")

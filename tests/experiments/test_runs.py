@@ -95,8 +95,11 @@ def test_archived_runs_restore_to_the_same_report(toy_runs: tuple[Path, str], tm
                                                                                                kept.iterdir()}
     assert "$ prpd eval --policy" in (kept / "train.log").read_text()  # the evaluations' commands are kept
     assert list(kept.glob("eval_*.json")) and not (kept / "checkpoint.pt").exists()
+    assert (kept / "shift1.pt").is_file()  # a fork from it on another machine starts at its first shift too
+    assert not (kept.with_name("fixed20-seed0") / "shift1.pt").exists()  # a fixed run has no shift
     fresh = tmp_path / "fresh"
     assert experiment("restore", "toy_two_runs", "--runs", str(fresh), "--out", str(tmp_path / "docs")) == 0
+    assert (fresh / "toy_two_runs" / "prpd" / "seed0" / "shift1.pt").read_bytes() == (kept / "shift1.pt").read_bytes()
     for where, out in ((runs, "a"), (fresh, "b")):
         assert experiment("report", "toy_two_runs", "--runs", str(where), "--out", str(tmp_path / out)) == 0
     tables = [[line for line in (tmp_path / out / "toy_two_runs" / "README.md").read_text().splitlines()
@@ -285,3 +288,30 @@ def test_a_report_gives_samples_and_time_to_each_milestone(toy_runs: tuple[Path,
     assert (hit.iteration, hit.samples, hit.wall_s) == (first["iteration"], first["samples"], first["wall_s"])
     assert f"| A | 1/1 | {hit.samples / 1e6:.2f} (1/1) | {hit.wall_s / 3600:.2f} (1/1) |" in lines
     assert any(line.startswith("Samples and time to success X: ") for line in lines)
+
+
+def test_a_fork_group_starts_at_its_sources_first_shift_and_is_its_run_from_scratch(
+        toy_runs: tuple[Path, str], specs: Path, tmp_path: Path) -> None:
+    """α = 0 forked from toy_two_runs' PRPD run, and the same group where that run has not trained (from
+    iteration 0): the same rows, evaluations included, but for their timings."""
+    runs, _ = toy_runs
+    write_spec(specs, "toy_two_runs", (REPO / "experiments" / "toy_two_runs.yaml").read_text())
+    write_spec(specs, "forks", TOY_BASE + "overlay:\n  log: {checkpoint_interval: 2, eval_interval: 4}\n"
+               "runs:\n  alpha0: {overlay: {transfer: {alpha: 0.0}}, fork: toy_two_runs/prpd}\n"
+               "report: {table: [runs], figure: learning_time}\n")
+    alone = tmp_path / "alone"
+    for where in (runs, alone):
+        assert experiment("run", "forks", "--specs", str(specs), "--runs", str(where), "--only", "alpha0") == 0
+    forked, scratch = (where / "forks" / "alpha0" / "seed0" for where in (runs, alone))
+    assert f"forks from {runs / 'toy_two_runs' / 'prpd' / 'seed0' / 'shift1.pt'}" in (forked / "train.log").read_text()
+    assert "trains from iteration 0: no " in (scratch / "train.log").read_text()
+
+    def untimed(run: Path) -> list[dict]:
+        return [{k: v for k, v in json.loads(ln).items() if not k.startswith(("time_", "wall_s", "load_", "cpu_"))}
+                for ln in (run / "metrics.jsonl").read_text().splitlines()]
+
+    rows = untimed(forked)
+    shift = next(r["iteration"] for r in rows if r["event"] == "shift") + 1
+    assert rows == untimed(scratch) and any("eval_success_finest" in r for r in rows[shift:])
+    assert rows[:shift] == untimed(runs / "toy_two_runs" / "prpd" / "seed0")[:shift]
+    assert json.loads((forked / "run_info.json").read_text())["starts"][0]["fork"]["iteration"] == shift

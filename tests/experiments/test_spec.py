@@ -72,6 +72,9 @@ def test_a_group_from_another_spec_shares_its_run_folders() -> None:
     assert alpha["opt/seed1"].run_dir == baseline["prpd/seed1"] == root / "ablation_baseline" / "prpd" / "seed1"
     assert alpha["opt/seed1"].config.to_dict() == load_spec("learning_time").jobs(root)[5].config.to_dict()
     assert alpha["alpha1/seed1"].run_dir == root / "alpha" / "alpha1" / "seed1"
+    assert alpha["alpha1/seed0"].fork_dir == baseline["prpd/seed0"] and alpha["opt/seed0"].fork_dir is None
+    loss = {j.name: j.fork_dir for j in load_spec("loss_scale").jobs(root)}
+    assert loss["c3_2/seed0"] == baseline["prpd/seed0"] and loss["c4_4/seed0"] is None  # c4 acts from iteration 0
 
 
 def test_every_figure_and_column_has_its_code() -> None:
@@ -85,7 +88,7 @@ GOOD_GROUP = "runs:\n  a: {}\nreport: {table: [runs], figure: learning_time}\n"
 @pytest.mark.parametrize(("text", "message"), [
     (TOY_BASE + GOOD_GROUP + "runz: {}\n", "unknown key 'runz' (known: description, paper, base, seeds"),
     (TOY_BASE + "runs:\n  a: {overlays: {}}\nreport: {table: [runs], figure: learning_time}\n",
-     "unknown key 'runs.a.overlays' (known: label, seeds, overlay, from)"),
+     "unknown key 'runs.a.overlays' (known: label, seeds, overlay, from, fork)"),
     (TOY_BASE + "runs:\n  a: {overlay: {schedule: {ladders: [1]}}}\nreport: {table: [runs], figure: learning_time}\n",
      "runs.a.overlay: config: unknown key 'schedule.ladders'"),
     (TOY_BASE + "runs:\n  a: {overlay: {schedule: {mode: fast}}}\nreport: {table: [runs], figure: learning_time}\n",
@@ -114,6 +117,13 @@ GOOD_GROUP = "runs:\n  a: {}\nreport: {table: [runs], figure: learning_time}\n"
      "runs.b.seeds: seed 9 is not one of other/a's seeds [0]"),
     (TOY_BASE + "runs:\n  b: {from: bad/a}\nreport: {table: [runs], figure: learning_time}\n",
      "runs.b.from: bad/a leads back to bad (a cycle)"),
+    (TOY_BASE + "runs:\n  b: {overlay: {transfer: {c4: 4}}, fork: other/a}\n"
+                "report: {table: [runs], figure: learning_time}\n",
+     "runs.b.fork: its config differs from other/a's in transfer.c4; a fork may change only transfer.alpha"),
+    (TOY_BASE + "runs:\n  b: {seeds: [0, 5], fork: other/a}\nreport: {table: [runs], figure: learning_time}\n",
+     "runs.b.fork: seed 5 is not one of other/a's seeds [0]"),
+    (TOY_BASE + "runs:\n  b: {from: other/a, fork: other/a}\nreport: {table: [runs], figure: learning_time}\n",
+     "runs.b: 'from' takes no overlay or fork"),
     (TOY_BASE + "runs:\n  a: {}\nreport: {table: [runs], figure: learning_time, ratio: [a, z]}\n",
      "report.ratio must be [GROUP, OTHER_GROUP] of this spec's groups (a), got ['a', 'z']"),
     (TOY_BASE + "runs:\n  a: {}\nreport: {table: [runs, milestones], figure: learning_time}\n",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 
 import pytest
 
@@ -43,6 +44,18 @@ def test_train_then_eval(tmp_path, capsys) -> None:
     assert (out / "tb").is_dir()
     with pytest.raises(PrpdError, match="--resume"):
         _run(["train", "--config", str(cfg), "--out", str(out)])
+    forked = tmp_path / "forked"  # the shift came at iteration 0 (middle target 0): the fork trains iterations 1-2
+    assert _run(["train", "--config", str(cfg), "--out", str(forked), "--seed", "3", "--fork",
+                 str(out / "shift1.pt")]) == 0
+    assert (forked / "metrics.jsonl").read_text().count("\n") == 3
+    assert json.loads((forked / "run_info.json").read_text())["starts"][0]["fork"]["iteration"] == 1
+    with pytest.raises(PrpdError, match="--fork: no checkpoint"):
+        _run(["train", "--config", str(cfg), "--out", str(tmp_path / "f2"), "--fork", str(out / "shift9.pt")])
+    with pytest.raises(PrpdError, match="give one of them"):
+        _run(["train", "--config", str(cfg), "--out", str(forked), "--resume", "--fork", str(out / "shift1.pt")])
+    with pytest.raises(PrpdError, match=r"seed"):  # another seed is another run: not a fork
+        _run(["train", "--config", str(cfg), "--out", str(tmp_path / "f3"), "--fork", str(out / "shift1.pt")])
+    capsys.readouterr()
     assert _run(["eval", "--policy", str(out / "policy.npz"), "--resolution", "20", "--episodes", "20",
                  "--dr", "nominal", "--json", str(tmp_path / "e.json")]) == 0
     line = capsys.readouterr().out

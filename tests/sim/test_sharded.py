@@ -77,6 +77,27 @@ def test_same_seed_and_workers_give_the_same_run() -> None:
         assert all(np.array_equal(a, b) for a, b in zip(step_a, step_b, strict=True))
 
 
+def test_reseed_restarts_each_workers_stream_as_an_in_process_env_reseeded_with_its_seed() -> None:
+    actions = _actions(3, CONFIG.num_envs)
+    sharded = ShardedVecEnv(CONFIG, 2)
+    try:
+        sharded.reseed(11)
+        first = sharded.reset().numpy().copy(), _rollout(sharded, actions)
+        moved_on = sharded.reset().numpy().copy()
+        sharded.reseed(11)
+        again = sharded.reset().numpy().copy(), _rollout(sharded, actions)
+    finally:
+        sharded.close()
+    assert not np.array_equal(first[0], moved_on)  # without a reseed the next reset draws new scenes
+    assert np.array_equal(first[0], again[0])
+    for step_a, step_b in zip(first[1], again[1], strict=True):
+        assert all(np.array_equal(a, b) for a, b in zip(step_a, step_b, strict=True))
+    for rows, seed, n in zip((slice(0, 3), slice(3, 5)), worker_seeds(11, 2), (3, 2), strict=True):
+        alone = ExcavationVecEnv(EnvConfig(**{**CONFIG.__dict__, "num_envs": n}))
+        alone.reseed(seed)
+        assert np.array_equal(first[0][rows], alone.reset().numpy())
+        alone.close()
+
 def test_a_killed_worker_stops_the_env_with_one_line_naming_it() -> None:
     env = ShardedVecEnv(CONFIG, 2)
     env.step(np.zeros((CONFIG.num_envs, NUM_ACTIONS)))

@@ -37,21 +37,29 @@ def test_no_second_table_when_the_seeds_agree_or_none_are_shared(specs: Path, tm
     assert same_seeds_lines(spec, results) == []
 
 
-def test_the_pooled_time_column_removes_the_host_speed_and_keeps_the_method(specs: Path, tmp_path: Path) -> None:
-    """Group B's two iterations ran on a host twice as slow to simulate: at pooled costs both groups take the same
-    time, while B's measured time is longer; runs not finished are left out of the column."""
+def _timed(specs: Path, tmp_path: Path, runs: dict[tuple[str, int], tuple[int, float, float]]) -> tuple:
+    """A two-group spec at seeds 0 and 1 with the pooled-time column; ``runs`` maps each finished (group, seed) to
+    (its iterations at Δ70, each one's simulation seconds, each one's seconds beside the simulation)."""
     write_spec(specs, "pooled", TOY_BASE.replace("seeds: [0]", "seeds: [0, 1]") +
                "runs:\n  a: {label: A}\n  b: {label: B}\n"
                "report: {table: [wall_h, wall_h_pooled], figure: learning_time}\n")
     spec = load_spec("pooled", specs)
-    sim = {"a": 3600.0, "b": 7200.0}
     results = []
     for job in spec.jobs(tmp_path / "runs"):
-        rows = [{"resolution": 70.0, "time_sim_s": sim[job.group], "time_iteration_s": sim[job.group] + 1800.0}] * 2
-        summary = {"wall_s": sum(r["time_iteration_s"] for r in rows), "finished": True}
-        finished = job.seed == 0
-        results.append(RunResult(job, FINISHED if finished else MISSING, summary=summary if finished else None,
+        if (job.group, job.seed) not in runs:
+            results.append(RunResult(job, MISSING))
+            continue
+        count, sim, rest = runs[job.group, job.seed]
+        rows = [{"resolution": 70.0, "time_sim_s": sim, "time_iteration_s": sim + rest}] * count
+        results.append(RunResult(job, FINISHED, summary={"wall_s": count * (sim + rest), "finished": True},
                                  metrics=rows))
+    return spec, results
+
+
+def test_the_pooled_time_column_removes_the_host_speed_and_keeps_the_method(specs: Path, tmp_path: Path) -> None:
+    """Group B's two iterations ran on a host twice as slow to simulate: at pooled costs both groups take the same
+    time, while B's measured time is longer; runs not finished are left out of the column."""
+    spec, results = _timed(specs, tmp_path, {("a", 0): (2, 3600.0, 1800.0), ("b", 0): (2, 7200.0, 1800.0)})
     lines = table(spec, results).splitlines()
     assert lines[0] == "| run group | training time [h] | training time at pooled iteration costs [h] |"
     assert lines[2:] == ["| A | 3.00 (n=1) | 4.00 (n=1) |", "| B | 5.00 (n=1) | 4.00 (n=1) |"]
@@ -61,19 +69,8 @@ def test_a_run_reads_the_same_pooled_time_in_the_seed_for_seed_table(specs: Path
     """A's seed 0 simulated at 1,000 s an iteration, every seed-1 run at 3,000 s: pooled over every finished run the
     Δ70 cost is 2,000 s, and seed 1's runs keep that cost in the table over seed 1 alone (pooled over seed 1's
     runs alone it would be 3,000 s, and the same run would read 1.67 h there and 1.11 h above)."""
-    write_spec(specs, "pooled", TOY_BASE.replace("seeds: [0]", "seeds: [0, 1]") +
-               "runs:\n  a: {label: A}\n  b: {label: B}\n"
-               "report: {table: [wall_h, wall_h_pooled], figure: learning_time}\n")
-    spec = load_spec("pooled", specs)
-    iterations = {("a", 0): (4, 1000.0), ("a", 1): (2, 3000.0), ("b", 1): (2, 3000.0)}
-    results = []
-    for job in spec.jobs(tmp_path / "runs"):
-        if (job.group, job.seed) not in iterations:
-            results.append(RunResult(job, MISSING))
-            continue
-        count, sim = iterations[job.group, job.seed]
-        rows = [{"resolution": 70.0, "time_sim_s": sim, "time_iteration_s": sim}] * count
-        results.append(RunResult(job, FINISHED, summary={"wall_s": count * sim, "finished": True}, metrics=rows))
+    spec, results = _timed(specs, tmp_path, {("a", 0): (4, 1000.0, 0.0), ("a", 1): (2, 3000.0, 0.0),
+                                             ("b", 1): (2, 3000.0, 0.0)})
     assert table(spec, results).splitlines()[2:] == ["| A | 1.39 ± 0.39 | 1.67 ± 0.79 |",
                                                      "| B | 1.67 (n=1) | 1.11 (n=1) |"]
     assert same_seeds_lines(spec, results)[2].splitlines()[2:] == ["| A | 1.67 | 1.11 |", "| B | 1.67 | 1.11 |"]

@@ -299,10 +299,10 @@ class _Parser:
             if cfg.policy.algo != "ppo":
                 raise self.fail(f"{where}.fork: only PPO runs fork (an off-policy run keeps its replay beside its "
                                 "last checkpoint only)")
-            differing = differing_keys(without_budget(found.configs[seed].to_dict()), without_budget(cfg.to_dict()))
-            if refused_keys(differing):
-                raise self.fail(f"{where}.fork: its config differs from {source}'s in "
-                                f"{', '.join(refused_keys(differing))}; {ALLOWED}")
+            theirs, mine = found.configs[seed].to_dict(), cfg.to_dict()
+            refused = refused_keys(differing_keys(without_budget(theirs), without_budget(mine)), theirs, mine)
+            if refused:
+                raise self.fail(f"{where}.fork: its config differs from {source}'s in {', '.join(refused)}; {ALLOWED}")
         return found
 
     def other_group(self, where: str, source: str) -> RunGroup:

@@ -34,7 +34,7 @@ from prpd_core.rl.checkpoint import load_checkpoint, save_checkpoint
 from prpd_core.rl.config import RunConfig, config_from_dict
 from prpd_core.rl.envs import EnvFactory, VecEnv, make_env_factory, make_mix_env
 from prpd_core.rl.evaluate import run_episodes
-from prpd_core.rl.fork import check_fork, shift_checkpoint, shift_checkpoints
+from prpd_core.rl.fork import check_fork, scheduler_at_fork, shift_checkpoint, shift_checkpoints
 from prpd_core.rl.history import widen_history, with_history
 from prpd_core.rl.learner import Learner
 from prpd_core.rl.metrics import MetricsLog, read_metrics
@@ -363,9 +363,10 @@ class Runner:
         """Restore another run's shift checkpoint into this run (``prpd_core/rl/fork.py``); returns its iteration
         and the provenance for run_info.json."""
         payload, meta = load_checkpoint(path)
-        _, _, differing = self._differing(meta)
-        check_fork(path, meta, differing)
+        saved, current, differing = self._differing(meta)
+        check_fork(path, meta, saved, current, differing)
         self._restore(path, payload, meta)
+        self.scheduler = scheduler_at_fork(meta["scheduler"], self.cfg.schedule.resolutions())
         info = path.parent / "run_info.json"
         starts = json.loads(info.read_text()).get("starts", []) if info.is_file() else []
         return self.iteration, {

@@ -75,6 +75,8 @@ def test_a_group_from_another_spec_shares_its_run_folders() -> None:
     assert alpha["alpha1/seed0"].fork_dir == baseline["prpd/seed0"] and alpha["opt/seed0"].fork_dir is None
     loss = {j.name: j.fork_dir for j in load_spec("loss_scale").jobs(root)}
     assert loss["c3_2/seed0"] == baseline["prpd/seed0"] and loss["c4_4/seed0"] is None  # c4 acts from iteration 0
+    interval = {j.name: j.fork_dir for j in load_spec("interval").jobs(root)}
+    assert interval["dr40/seed2"] == baseline["prpd/seed2"]  # the same first and last rungs
 
 
 def test_every_figure_and_column_has_its_code() -> None:

@@ -20,9 +20,9 @@ from tests.rl.conftest import toy_config
 TIMINGS = ("wall_s", "load_1m", "cpu_steal")
 
 
-def _config(**transfer: float) -> RunConfig:
+def _config(ladder: tuple[float, ...] = (40, 20), **transfer: float) -> RunConfig:
     """PRPD on the toy with a periodic evaluation every 5 iterations; its first shift comes at iteration 13."""
-    return toy_config(schedule={"final_target": 0.95, "max_iterations": 40},
+    return toy_config(schedule={"ladder": list(ladder), "final_target": 0.95, "max_iterations": 40},
                       transfer={"q_hidden": [32, 32], **transfer}, log={"eval_interval": 5, "eval_episodes": 16})
 
 
@@ -36,7 +36,7 @@ def test_a_variant_forked_at_its_baselines_first_shift_is_its_run_from_scratch(t
     shift = shift_checkpoint(tmp_path / "baseline", 1)
     assert len(shift_checkpoints(tmp_path / "baseline")) == len([r for r in base_rows if r["event"] == "shift"]) >= 1
     first = next(r["iteration"] for r in base_rows if r["event"] == "shift") + 1
-    for name, variant in (("alpha0", {"alpha": 0.0}), ("c3", {"c3": 2.0})):
+    for name, variant in (("alpha0", {"alpha": 0.0}), ("c3", {"c3": 2.0}), ("ladder", {"ladder": (40, 30, 20)})):
         scratch = Runner(_config(**variant), tmp_path / f"{name}_scratch").train()
         forked = Runner(_config(**variant), tmp_path / f"{name}_fork", fork=shift).train()
         rows = read_metrics(tmp_path / f"{name}_fork" / "metrics.jsonl")
@@ -49,7 +49,8 @@ def test_a_variant_forked_at_its_baselines_first_shift_is_its_run_from_scratch(t
         assert forked.wall_s > rows[first - 1]["wall_s"]  # whose time counts in the fork's
         start = json.loads((tmp_path / f"{name}_fork" / "run_info.json").read_text())["starts"][0]
         assert start["fork"]["iteration"] == first and start["fork"]["stage"] == 1
-        assert start["fork"]["differing"] == [f"transfer.{next(iter(variant))}"]
+        assert start["fork"]["differing"] == [("schedule." if name == "ladder" else "transfer.") + next(iter(variant))]
+    assert [r["resolution"] for r in rows[first:first + 1]] == [30.0]  # the ladder fork's second rung is its own
 
 
 def test_a_fork_is_refused_where_the_config_parts_before_the_shift_or_the_checkpoint_is_no_shifts(
@@ -57,7 +58,10 @@ def test_a_fork_is_refused_where_the_config_parts_before_the_shift_or_the_checkp
     Runner(_config(), tmp_path / "baseline").train()
     with pytest.raises(PrpdError, match=r"transfer\.c4; a fork may change only"):
         Runner(_config(c4=4.0), tmp_path / "c4", fork=shift_checkpoint(tmp_path / "baseline", 1))
-    with pytest.raises(PrpdError, match="not written at a shift"):
+    for ladder in ((30, 20), (40, 30)):  # another first rung, or another last (the periodic evaluations' Δ)
+        with pytest.raises(PrpdError, match=r"schedule\.ladder; a fork may change only"):
+            Runner(_config(ladder), tmp_path / "ladder", fork=shift_checkpoint(tmp_path / "baseline", 1))
+    with pytest.raises(PrpdError, match="not written at a run's first shift"):
         Runner(_config(alpha=0.0), tmp_path / "last", fork=tmp_path / "baseline" / CHECKPOINT)
     Runner(toy_config(schedule={"max_iterations": 2}), tmp_path / "baseline").train()  # a fresh run in the folder
     assert shift_checkpoints(tmp_path / "baseline") == []  # keeps none of the old run's shift checkpoints

@@ -21,11 +21,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     train.add_argument("--resume", action="store_true",
                        help="continue from OUT/checkpoint.pt; the config may differ only in the budget "
                             "(schedule.max_iterations, schedule.max_wall_s)")
-    train.add_argument("--fork", default=None, metavar="SHIFT_CHECKPOINT",
-                       help="start from another run's shiftN.pt (written at its N-th resolution shift), taking its "
-                       "iterations up to there as this run's; the config may differ only in transfer.alpha, "
-                       "alpha0, c3 and kl_samples (and the budget), which act after a shift, so the run is the "
-                       "one it would have been from scratch (prpd_core/rl/fork.py)")
+    train.add_argument("--fork", default=None, metavar="SHIFT1_PT",
+                       help="start from another run's shift1.pt (written at its first resolution shift), taking "
+                       "its iterations up to there as this run's; the config may differ only in transfer.alpha, "
+                       "alpha0, c3 and kl_samples, in the ladder after its first rung (the same last rung) and in "
+                       "the budget, which act after the first shift, so the run is the one it would have been from "
+                       "scratch (prpd_core/rl/fork.py)")
     train.add_argument("--seed", type=int, default=None, help="override the config's seed")
     train.add_argument("--workers", type=int, default=None,
                        help="simulator processes the envs are sharded over, for a task that shards (overrides "

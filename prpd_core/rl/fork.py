@@ -40,9 +40,8 @@ def shift_checkpoints(run_dir: str | Path) -> list[Path]:
 def refused_keys(differing: list[str], source: dict, target: dict) -> list[str]:
     """The keys of ``differing`` (dotted, budget keys left out) in which config dict ``target`` may not fork
     from config dict ``source``."""
-    ladders = [cfg["schedule"]["ladder"] for cfg in (source, target)]
-    same_ends = len(ladders[1]) > 1 and all(ladder[0] == ladders[0][0] for ladder in ladders) and (
-        ladders[0][-1] == ladders[1][-1])
+    theirs, mine = source["schedule"]["ladder"], target["schedule"]["ladder"]
+    same_ends = len(mine) > 1 and (theirs[0], theirs[-1]) == (mine[0], mine[-1])
     return [k for k in differing if k not in FORK_KEYS and not (k == LADDER and same_ends)]
 
 

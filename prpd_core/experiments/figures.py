@@ -7,7 +7,8 @@
 - ``drop`` (paper table real-rock, issue 19's DR gap): the evaluations side by side, each group's success as a
   bar with its seeds as dots, and the paper's pair (``report.drop.paper``) hatched at the end.
 - ``rung_samples`` (paper fig. alpha / interval / middle_threshold): boxes of the samples at which each rung's
-  target was reached, per group, each run a diamond, and the mean training time to there dashed; a run on a
+  target was reached, per group, each run a diamond, and the mean training time to there dashed (over the runs
+  that reached it: ``n=K`` beside a point that fewer than all the group's started runs reached); a run on a
   rung whose target it has not reached (still training, or stopped at its budget) is a hollow triangle at its
   samples so far, a lower bound outside the box.
 - ``sweep`` (paper fig. divide-partition, loss scale): samples and time to the final target against each
@@ -226,6 +227,7 @@ def rung_samples(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable
     for k, ((group, runs), colour) in enumerate(zip(groups, _colours(), strict=False)):
         reach = [_reach_points(r) for r in runs]
         offset = (k - (len(groups) - 1) / 2) * width  # the group's place beside each rung's tick
+        started = sum(bool(r.metrics) for r in runs)
         pos, boxes, hours = [], [], []
         for i, rung in enumerate(rungs):
             points = [p[rung] for p in reach if rung in p]
@@ -242,13 +244,17 @@ def rung_samples(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable
             for x, samples in zip(pos, boxes, strict=True):  # each run's own point, so one run per group shows
                 ax.plot([x] * len(samples), samples, "D", color=colour, mec="black", mew=0.5, ms=5, zorder=3)
             twin.plot(pos, hours, "--o", color=colour, ms=3)
+            for x, h, samples in zip(pos, hours, boxes, strict=True):  # a mean over fewer runs than the rung before
+                if len(samples) < started:
+                    twin.annotate(f"n={len(samples)}", (x, h), xytext=(4, -10), textcoords="offset points",
+                                  fontsize=7, color=colour)
         label = f"{group.label}, {sum(map(bool, reach))} of {len(runs)} runs"  # the runs past a rung so far
         handles.append(Patch(facecolor=colour, alpha=0.5, label=label))
     ax.set_xticks(range(len(rungs)), [f"Δ{r:g}" for r in rungs])
     ax.set_xlim(-0.6, len(rungs) - 0.4)
     ax.set_xlabel("rung")
     ax.set_ylabel("samples when the rung's target was reached [M]")
-    twin.set_ylabel("training time to there, mean [h] (dashed)")
+    twin.set_ylabel("training time to there [h] (dashed):\nmean of the runs that reached it")
     if any(line.get_marker() == "^" for line in ax.lines):
         handles.append(Line2D([], [], marker="^", ls="", color="grey", mfc="white", mew=1.5,
                               label="a run short of the rung's target (training, or stopped): samples so far"))

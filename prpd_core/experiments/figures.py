@@ -241,10 +241,10 @@ def rung_samples(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable
         if boxes:
             ax.boxplot(boxes, positions=pos, widths=width * 0.85, patch_artist=True, manage_ticks=False,
                        boxprops={"facecolor": colour, "alpha": 0.5}, medianprops={"color": "black"})
-            for x, samples in zip(pos, boxes, strict=True):  # each run's own point, so one run per group shows
-                ax.plot([x] * len(samples), samples, "D", color=colour, mec="black", mew=0.5, ms=5, zorder=3)
             twin.plot(pos, hours, "--o", color=colour, ms=3)
-            for x, h, samples in zip(pos, hours, boxes, strict=True):  # a mean over fewer runs than the group started
+            for x, h, samples in zip(pos, hours, boxes, strict=True):
+                # each run's own point, so one run per group shows; n where the mean is over fewer than started
+                ax.plot([x] * len(samples), samples, "D", color=colour, mec="black", mew=0.5, ms=5, zorder=3)
                 if len(samples) < started:
                     twin.annotate(f"n={len(samples)}", (x, h), xytext=(4, -10), textcoords="offset points",
                                   fontsize=7, color=colour)

@@ -562,7 +562,7 @@ class Runner:
     def train(self) -> TrainResult:
         cfg, sched, log = self.cfg, self.cfg.schedule, self.cfg.log
         storage: RolloutStorage | None = None
-        stop_reason = "finished" if self.scheduler.finished else ""
+        stop_reason = self._stop_reason("")  # a run resumed at its budget trains no further iteration
         start = time.perf_counter() - self.elapsed
         with self._progress_bar() as bar:
             while not stop_reason:
@@ -586,14 +586,7 @@ class Runner:
                 record["wall_s"] = self.elapsed
                 record.update(self._machine_share())
                 self.metrics.write(record)
-                if event == "done":
-                    stop_reason = "finished"
-                elif self.iteration >= sched.max_iterations:
-                    stop_reason = "max_iterations"
-                elif sched.max_samples and self.samples >= sched.max_samples:
-                    stop_reason = "max_samples"
-                elif sched.max_wall_s and self.elapsed >= sched.max_wall_s:
-                    stop_reason = "max_wall_s"
+                stop_reason = self._stop_reason(event)
                 if stop_reason or event == "shift" or self.iteration % log.checkpoint_interval == 0:
                     self.save_checkpoint(shift=event == "shift")
                 bar(record)
@@ -608,6 +601,20 @@ class Runner:
         summary["eval_success_finest"] = self.last_eval
         (self.out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
         return result
+
+    def _stop_reason(self, event: str) -> str:
+        """Why training ends after an iteration whose scheduler event was ``event``: "finished", the budget
+        that is spent, or "" to go on."""
+        sched = self.cfg.schedule
+        if event == "done" or self.scheduler.finished:
+            return "finished"
+        if self.iteration >= sched.max_iterations:
+            return "max_iterations"
+        if sched.max_samples and self.samples >= sched.max_samples:
+            return "max_samples"
+        if sched.max_wall_s and self.elapsed >= sched.max_wall_s:
+            return "max_wall_s"
+        return ""
 
     @contextlib.contextmanager
     def _progress_bar(self):

@@ -177,6 +177,19 @@ def test_resume_may_extend_the_budget(tmp_path) -> None:
     assert starts[1]["previous_summary"]["iterations"] == 3
 
 
+@pytest.mark.parametrize("budget, reason", [({"max_iterations": 3}, "max_iterations"),
+                                            ({"max_wall_s": 1e-6}, "max_wall_s")])
+def test_a_run_resumed_at_its_budget_ends_without_another_iteration(tmp_path, budget, reason) -> None:
+    """A run stopped between its budget's checkpoint and its summary resumes, trains nothing more and ends."""
+    cfg = toy_config(schedule=budget)
+    first = Runner(cfg, tmp_path).train()
+    (tmp_path / "summary.json").unlink()
+    result = Runner(cfg, tmp_path, resume=True).train()
+    assert (result.iterations, result.samples, result.stop_reason) == (first.iterations, first.samples, reason)
+    assert [r["iteration"] for r in read_metrics(tmp_path / "metrics.jsonl")] == list(range(first.iterations))
+    assert json.loads((tmp_path / "summary.json").read_text())["stop_reason"] == reason
+
+
 def test_a_fresh_start_in_an_old_runs_folder_keeps_none_of_its_results(tmp_path) -> None:
     """An archived run (summary and policy, no checkpoint) whose budget was raised trains again from 0: its
     summary and policy go at the start, and this start's record says what they were."""

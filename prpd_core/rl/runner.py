@@ -562,7 +562,7 @@ class Runner:
     def train(self) -> TrainResult:
         cfg, sched, log = self.cfg, self.cfg.schedule, self.cfg.log
         storage: RolloutStorage | None = None
-        stop_reason = self._stop_reason("")  # a run resumed at its budget trains no further iteration
+        stop_reason = self._stop_reason()  # a run resumed at its budget trains no further iteration
         start = time.perf_counter() - self.elapsed
         with self._progress_bar() as bar:
             while not stop_reason:
@@ -586,7 +586,7 @@ class Runner:
                 record["wall_s"] = self.elapsed
                 record.update(self._machine_share())
                 self.metrics.write(record)
-                stop_reason = self._stop_reason(event)
+                stop_reason = self._stop_reason()
                 if stop_reason or event == "shift" or self.iteration % log.checkpoint_interval == 0:
                     self.save_checkpoint(shift=event == "shift")
                 bar(record)
@@ -602,11 +602,11 @@ class Runner:
         (self.out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
         return result
 
-    def _stop_reason(self, event: str) -> str:
-        """Why training ends after an iteration whose scheduler event was ``event``: "finished", the budget
+    def _stop_reason(self) -> str:
+        """Why training ends now: "finished" (the scheduler's final test passed: its event "done"), the budget
         that is spent, or "" to go on."""
         sched = self.cfg.schedule
-        if event == "done" or self.scheduler.finished:
+        if self.scheduler.finished:
             return "finished"
         if self.iteration >= sched.max_iterations:
             return "max_iterations"

@@ -258,7 +258,8 @@ def rung_samples(spec: ExperimentSpec, results: list[RunResult], ax_of: Callable
     if any(line.get_marker() == "^" for line in ax.lines):
         handles.append(Line2D([], [], marker="^", ls="", color="grey", mfc="white", mew=1.5,
                               label="a run short of the rung's target (training, or stopped): samples so far"))
-    ax.legend(handles=handles, fontsize=8, loc="upper left")
+    # below the axes: inside, it covers the runs' points at whichever rung they reach highest
+    ax.legend(handles=handles, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
 
 
 def _config_value(group: RunGroup, key: str) -> Any:

@@ -94,6 +94,8 @@ def test_rung_samples_draws_a_run_short_of_its_rung_as_a_hollow_triangle_outside
     box_runs = [tuple(line.get_ydata()) for line in ax.lines if line.get_marker() == "D"]
     assert box_runs == [(1.0, 1.5), (2.0,)]  # the Δ30 box holds the run that reached it, and only that one
     assert "short of the rung's target" in ax.get_legend().get_texts()[-1].get_text()
+    legend, axes = ax.get_legend().get_window_extent(), ax.get_window_extent()
+    assert legend.y1 < axes.y0  # below the axes, so it covers no run's point
     twin = next(a for a in ax.figure.axes if a is not ax)
     dashed = next(line for line in twin.lines if line.get_linestyle() == "--")
     assert tuple(dashed.get_ydata()) == (0.1, 0.2)  # Δ70: both started runs; Δ30: the one that reached it
